@@ -1,0 +1,44 @@
+"""The ``linegear`` command.  Each subcommand lives in its own module with ``add_parser``
+(register the argparse subparser) and ``run(args) -> int``."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# module name (in this package) -> subcommands it defines
+SUBCOMMAND_MODULES = ("design_cmds",)
+
+
+class UsageError(Exception):
+    """A bad command-line value: printed as one line, exit code 2."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+    parser = argparse.ArgumentParser(
+        prog="linegear", description="Design, check and export coplanar-axes line-gear pairs.")
+    parser.add_argument("--version", action="version", version=f"linegear {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in SUBCOMMAND_MODULES:
+        importlib.import_module(f"{__name__}.{name}").add_parser(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    from ..core.params import DesignError
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (DesignError, UsageError) as e:
+        print(f"linegear {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"linegear {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":          # python3 -m freecad.linegear.cli
+    sys.exit(main())

@@ -1,0 +1,131 @@
+"""``linegear check`` and ``linegear sliding``: core-only subcommands."""
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+
+from ..core import load_design
+from ..core import sliding as sl
+from ..core.params import DEG, derived_quantities
+
+
+def add_parser(sub):
+    p = sub.add_parser("check", help="validate a design and print its derived quantities",
+                       description="Validate DESIGN; print the derived quantities, the contact "
+                       "ratio and the sliding-rate extrema.  Exit 0 if valid, 2 if not.")
+    p.add_argument("design", metavar="DESIGN", help="design file (.toml or .json)")
+    p.set_defaults(func=run_check)
+
+    p = sub.add_parser("sliding", help="sliding rates σ1, σ2 against t (CSV, PNG)",
+                       description="Sample σ1 and σ2 (Eq. 26) over the meshing range of each "
+                       "DESIGN; several designs are overlaid in one plot.")
+    p.add_argument("designs", metavar="DESIGN", nargs="+")
+    p.add_argument("--points", type=_points, default=201, help="samples per design (≥ 2)")
+    p.add_argument("--csv", metavar="FILE", help="write columns t,sigma1,sigma2 "
+                   "(with several designs: a design column first)")
+    p.add_argument("--png", metavar="FILE", help="write a labelled plot like the paper's Fig. 7")
+    p.set_defaults(func=run_sliding)
+
+
+def _points(text):
+    import argparse
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--points = {text!r}: not an integer (allowed: ≥ 2)")
+    if n < 2:
+        raise argparse.ArgumentTypeError(f"--points = {n}: need at least 2 samples (allowed: ≥ 2)")
+    return n
+
+
+def format_report(p) -> str:
+    lines = [f"design: {p.name}", "inputs:"]
+    lines.append(f"  θ0 shaft_angle   = {p.theta0 / DEG:.6g} °")
+    lines.append(f"  i  ratio         = {p.i:.6g}")
+    lines.append(f"  N1 teeth         = {p.N1}")
+    lines.append(f"  m1               = {p.m1:.6g} mm")
+    lines.append(f"  n1               = {p.n1:.6g} mm")
+    lines.append(f"  θ1 cone_angle    = {p.theta1 / DEG:.6g} °")
+    lines.append(f"  m2               = {p.m2:.6g} mm")
+    lines.append(f"  φ  profile_angle = {p.profile_angle / DEG:.6g} °")
+    lines.append("derived:")
+    for key, (value, unit, doc) in derived_quantities(p).items():
+        text = "undefined" if value is None else (f"{value:.6g}" if isinstance(value, float)
+                                                  else str(value))
+        lines.append(f"  {key:<16} = {text} {unit}".rstrip() + f"    # {doc}")
+    e = sl.extrema(p)
+    lines.append("sliding rates (Eq. 26):")
+    for s in ("sigma1", "sigma2"):
+        lines.append(f"  {s}: min {e[s + '_min']:+.6f} at t = {e[s + '_min_t']:.4f}, "
+                     f"max {e[s + '_max']:+.6f} at t = {e[s + '_max_t']:.4f}, "
+                     f"max |σ| {e[s + '_absmax']:.6f}")
+    lines.append(f"contact ratio ε = {p.contact_ratio:.6g}  (≥ 1: continuous transmission)")
+    return "\n".join(lines)
+
+
+def run_check(args) -> int:
+    p = load_design(args.design)
+    print(format_report(p))
+    print("valid")
+    return 0
+
+
+def plot_sliding(series, path, title="Sliding rates"):
+    """series: list of (label, t, σ1, σ2).  Two panels like the paper's Fig. 7."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    fig = Figure(figsize=(10, 4.2), dpi=110)
+    FigureCanvasAgg(fig)
+    draw_sliding(fig, series, title)
+    fig.savefig(path)
+    return fig
+
+
+def draw_sliding(fig, series, title="Sliding rates"):
+    """Draw σ1 (a) and σ2 (b) against t for every series on a matplotlib Figure."""
+    fig.clear()
+    ax1 = fig.add_subplot(1, 2, 1)
+    ax2 = fig.add_subplot(1, 2, 2)
+    for label, t, s1, s2 in series:
+        ax1.plot(t, s1, label=label)
+        ax2.plot(t, s2, label=label)
+    for ax, sym, tag in ((ax1, "σ1", "a) driving"), (ax2, "σ2", "b) driven")):
+        ax.set_xlabel("t [rad]")
+        ax.set_ylabel(sym)
+        ax.set_title(f"{tag}: {sym} vs t")
+        ax.axhline(0.0, color="0.6", lw=0.8)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return ax1, ax2
+
+
+def run_sliding(args) -> int:
+    designs = [load_design(path) for path in args.designs]
+    series = []
+    for p in designs:
+        t, s1, s2 = sl.sample(p, args.points)
+        series.append((p.name, t, s1, s2))
+    many = len(series) > 1
+    if args.csv:
+        with open(args.csv, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow((["design"] if many else []) + ["t", "sigma1", "sigma2"])
+            for label, t, s1, s2 in series:
+                for row in zip(t, s1, s2):
+                    w.writerow(([label] if many else []) + [f"{v:.12g}" for v in row])
+    if args.png:
+        plot_sliding(series, args.png)
+    for (label, t, s1, s2), p in zip(series, designs):
+        e = sl.extrema(p)
+        print(f"{label}: t ∈ [{p.t1s:.6g}, {p.t1e:.6g}], σ1 ∈ [{e['sigma1_min']:+.6f}, "
+              f"{e['sigma1_max']:+.6f}], σ2 ∈ [{e['sigma2_min']:+.6f}, {e['sigma2_max']:+.6f}]")
+        if not args.csv and not args.png:
+            for row in zip(t, s1, s2):
+                print("  " + ", ".join(f"{v:.9g}" for v in row))
+    return 0

@@ -1,0 +1,176 @@
+"""Contact curves, local frames, auxiliary curves, flank surfaces and body profiles.
+
+Everything is evaluated in the wheel's own curve frame (z along its axis), vectorised over
+the parameter ``t`` (any shape; a trailing axis of length 3 is appended).  Equation numbers
+refer to the paper; the frame is the corrected one of ``line-gear-math.md`` §3.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .params import PairParameters, Wheel
+
+
+def rot_z(angle) -> np.ndarray:
+    """Rotation matrix about z by ``angle`` (Eq. 11/12 with the hand k folded into the angle)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _apply(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return v @ m.T
+
+
+def second_rotation(w: Wheel) -> np.ndarray:
+    """Rot(k_j·φ_jFR): takes the first contact curve to the second (Eq. 11, 16)."""
+    return rot_z(w.k * w.phiFR)
+
+
+def tooth_rotation(w: Wheel, index: int) -> np.ndarray:
+    """Rot(k_j·2π·index/N_j): the same curve on tooth number ``index`` (Eq. 12)."""
+    return rot_z(w.k * 2.0 * math.pi * index / w.N)
+
+
+def contact_curve(w: Wheel, t, which: int = 1) -> np.ndarray:
+    """R_j1(t) (Eq. 9) or, for ``which=2``, R_j2 = Rot(k·φFR)·R_j1 (Eq. 16)."""
+    t = np.asarray(t, dtype=float)
+    mp = w.m_prime(t)
+    p = np.stack([w.k * mp * np.cos(t), mp * np.sin(t),
+                  -w.n * t * math.cos(w.theta) * np.ones_like(t)], axis=-1)
+    return p if which == 1 else _apply(second_rotation(w), p)
+
+
+def contact_curve_derivative(w: Wheel, t, which: int = 1) -> np.ndarray:
+    """dR_j1/dt (analytic), rotated like the curve for ``which=2``."""
+    t = np.asarray(t, dtype=float)
+    mp = w.m_prime(t)
+    dm = w.n * math.sin(w.theta)
+    d = np.stack([w.k * (dm * np.cos(t) - mp * np.sin(t)), dm * np.sin(t) + mp * np.cos(t),
+                  -w.n * math.cos(w.theta) * np.ones_like(t)], axis=-1)
+    return d if which == 1 else _apply(second_rotation(w), d)
+
+
+class Frame(NamedTuple):
+    """Local frame on R_j1 (line-gear-math.md §3): each field has shape t.shape + (3,)."""
+    g: np.ndarray       # cone generatrix, towards increasing t
+    c: np.ndarray       # circumferential, towards increasing t
+    x: np.ndarray       # inward normal of the cone
+    alpha: np.ndarray   # unit tangent of R_j1 (Eq. 18)
+    kv: np.ndarray      # tangent plane of the cone, ⟂ α, into the tooth (Eq. 19)
+
+
+def frame(w: Wheel, t) -> Frame:
+    t = np.asarray(t, dtype=float)
+    st, ct = math.sin(w.theta), math.cos(w.theta)
+    cos_t, sin_t = np.cos(t), np.sin(t)
+    one = np.ones_like(t)
+    g = np.stack([w.k * st * cos_t, st * sin_t, -ct * one], axis=-1)
+    c = np.stack([-w.k * sin_t, cos_t, 0.0 * one], axis=-1)
+    x = -np.stack([w.k * ct * cos_t, ct * sin_t, st * one], axis=-1)
+    mp = w.m_prime(t)[..., None]
+    v = np.sqrt(mp * mp + w.n * w.n)
+    alpha = (mp * c + w.n * g) / v
+    kv = (w.n * c - mp * g) / v
+    return Frame(g, c, x, alpha, kv)
+
+
+def _arc_centre_offset(f: Frame, r: float, phi: float, which: int) -> np.ndarray:
+    """MM1 = r(sinφ·x + cosφ·kv), MM2 = r(sinφ·x − cosφ·kv) (Eq. 20/22)."""
+    sign = 1.0 if which == 1 else -1.0
+    return r * (math.sin(phi) * f.x + sign * math.cos(phi) * f.kv)
+
+
+def aux_curve(w: Wheel, t, r: float, phi: float, which: int = 1) -> np.ndarray:
+    """Tooth-thickness auxiliary curves R_j1c = R_j1 + MM1, R_j2c = Rot·(R_j1 + MM2) (Eq. 23)."""
+    f = frame(w, t)
+    p = contact_curve(w, t, 1) + _arc_centre_offset(f, r, phi, which)
+    return p if which == 1 else _apply(second_rotation(w), p)
+
+
+def flank_surface(w: Wheel, t, delta, r: float, phi: float, which: int = 1) -> np.ndarray:
+    """Σ_j1(t, δ) = R_j1 + MM1 + r(sinδ·x + cosδ·kv);
+    Σ_j2(t, δ) = Rot(k·φFR)·(R_j1 + MM2 + r(sinδ·x − cosδ·kv))  (Eq. 24, corrected Eq. 25).
+
+    ``t`` and ``delta`` broadcast against each other; pass ``t[:, None], delta[None, :]`` for
+    a grid.  δ = φ + π gives the contact curve itself.
+    """
+    t = np.asarray(t, dtype=float)
+    delta = np.asarray(delta, dtype=float)
+    t, delta = np.broadcast_arrays(t, delta)
+    f = frame(w, t)
+    sign = 1.0 if which == 1 else -1.0
+    sd, cd = np.sin(delta)[..., None], np.cos(delta)[..., None]
+    p = (contact_curve(w, t, 1) + _arc_centre_offset(f, r, phi, which)
+         + r * (sd * f.x + sign * cd * f.kv))
+    return p if which == 1 else _apply(second_rotation(w), p)
+
+
+def flank_delta_range(r: float, phi: float, depth: float):
+    """δ interval of a flank from the top (the contact curve, δ = π + φ) down to ``depth``.
+
+    Depth below the top along x is r(sin φ + sin δ); going deeper δ decreases from π + φ.
+    Returns (δ_root, δ_top) with δ_root ≤ δ_top.
+    """
+    s = depth / r - math.sin(phi)
+    s = min(1.0, max(-1.0, s))
+    # δ in [π/2, π + φ] where depth grows as δ falls: δ = π − asin(s)
+    return math.pi - math.asin(s), math.pi + phi
+
+
+def profile_point(w: Wheel, t, offset_x: float = 0.0) -> np.ndarray:
+    """(ρ, z) of the first contact curve at t in the axial half-plane, moved by ``offset_x``
+    along the inward cone normal x (offset_x = depth gives the root line)."""
+    t = np.asarray(t, dtype=float)
+    rho = w.m_prime(t) - offset_x * math.cos(w.theta)
+    z = -w.n * t * math.cos(w.theta) - offset_x * math.sin(w.theta)
+    return np.stack([rho, z], axis=-1)
+
+
+def _clip_halfplane(poly, point, normal):
+    """Sutherland–Hodgman: keep the part of ``poly`` where (p − point)·normal ≥ 0."""
+    out = []
+    n = len(poly)
+    for k in range(n):
+        a, b = poly[k], poly[(k + 1) % n]
+        da = float(np.dot(a - point, normal))
+        db = float(np.dot(b - point, normal))
+        if da >= 0:
+            out.append(a)
+        if (da >= 0) != (db >= 0):
+            out.append(a + (b - a) * (da / (da - db)))
+    return out
+
+
+def body_profile(p: PairParameters, j: int) -> np.ndarray:
+    """Closed polygon (ρ, z) of the wheel body in its axial half-plane, counter-clockwise.
+
+    The body is the region inside the root cone (the top cone offset inwards by the tooth
+    depth), between the bore and the root, over the meshing range extended by the margin along
+    the generatrix; disc-like wheels get ``thickness`` more material below the roots.
+    """
+    w = p.wheel(j)
+    st, ct = math.sin(w.theta), math.cos(w.theta)
+    # generatrix direction in (ρ, z) per unit t: d(ρ, z)/dt / n = (sin θ, −cos θ)
+    gdir = np.array([st, -ct])
+    a = profile_point(w, w.t_start, p.depth) - p.margin * gdir
+    b = profile_point(w, w.t_end, p.depth) + p.margin * gdir
+    inward = np.array([-ct, -st])                  # x in the half-plane
+    bore = p.bore(j)
+    rho_out = max(a[0], b[0])
+    z_hi = max(a[1], b[1])
+    z_lo = min(a[1], b[1]) - p.thickness * abs(st)
+    rect = [np.array(v, dtype=float) for v in
+            ((bore, z_lo), (rho_out, z_lo), (rho_out, z_hi), (bore, z_hi))]
+    poly = _clip_halfplane(rect, a, inward)
+    out = []
+    for v in poly:
+        if not out or np.linalg.norm(v - out[-1]) > 1e-9:
+            out.append(v)
+    if len(out) > 1 and np.linalg.norm(out[0] - out[-1]) <= 1e-9:
+        out.pop()
+    arr = np.array(out)
+    area2 = np.sum(arr[:, 0] * np.roll(arr[:, 1], -1) - np.roll(arr[:, 0], -1) * arr[:, 1])
+    return arr if area2 > 0 else arr[::-1]

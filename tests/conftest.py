@@ -1,0 +1,27 @@
+"""Test set-up: the checkout importable as ``freecad.linegear``; FreeCAD (when a test needs it)
+runs with an isolated user dir whose Mod/LineGear links to this checkout, as after install."""
+import os
+import sys
+import tempfile
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXAMPLES = os.path.join(ROOT, "examples")
+FREECAD_LIB = os.environ.get("PATH_TO_FREECAD_LIBDIR", "/usr/lib/freecad-python3/lib")
+
+_user_home = tempfile.mkdtemp(prefix="linegear-fc-")
+os.makedirs(os.path.join(_user_home, "Mod"))
+os.symlink(ROOT, os.path.join(_user_home, "Mod", "LineGear"))
+os.environ["FREECAD_USER_HOME"] = _user_home
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+
+def example(name):
+    return os.path.join(EXAMPLES, name)
+
+
+@pytest.fixture(scope="session")
+def user_home():
+    return _user_home
