@@ -14,8 +14,10 @@ _user_home = tempfile.mkdtemp(prefix="linegear-fc-")
 os.makedirs(os.path.join(_user_home, "Mod"))
 os.symlink(ROOT, os.path.join(_user_home, "Mod", "LineGear"))
 os.environ["FREECAD_USER_HOME"] = _user_home
-if ROOT not in sys.path:
-    sys.path.insert(0, ROOT)
+# import the add-on through its Mod link, as FreeCAD does: saved proxies then restore (the
+# Debian FreeCAD restores a proxy only from a module file under a Mod directory)
+MOD_LINK = os.path.join(_user_home, "Mod", "LineGear")
+sys.path.insert(0, MOD_LINK)
 
 
 def example(name):

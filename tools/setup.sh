@@ -36,7 +36,7 @@ mkdir -p "$bindir"
 cat > "$bindir/linegear.tmp" <<LAUNCH
 #!/bin/sh
 # LineGear command-line launcher (installed by tools/setup.sh); runs with the Python that has FreeCAD.
-exec /usr/bin/python3 -c 'import sys; sys.path.insert(0, "$here"); from freecad.linegear.cli import main; sys.exit(main(sys.argv[1:]))' "\$@"
+exec /usr/bin/python3 -c 'import sys; sys.path.insert(0, "$moddir/LineGear"); from freecad.linegear.cli import main; sys.exit(main(sys.argv[1:]))' "\$@"
 LAUNCH
 chmod +x "$bindir/linegear.tmp"
 mv -f "$bindir/linegear.tmp" "$bindir/linegear"
