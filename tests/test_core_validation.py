@@ -1,0 +1,202 @@
+"""Every validation rule of the design core, through the API and through `linegear check`."""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+from conftest import MOD_LINK, example
+from freecad.linegear.core import DesignError, from_design, load_design
+from freecad.linegear.core.params import PairParameters, flank_inset
+
+BASE = {"name": "t", "pair": {"shaft_angle": 90.0, "ratio": 8.0, "teeth": 2, "m1": 1.5,
+                              "n1": 4.0, "cone_angle": 7.0, "m2": 12.0, "t_start": 0.0,
+                              "height": 16.0}}
+
+
+def with_(section="pair", drop=(), **changes):
+    d = json.loads(json.dumps(BASE))
+    d.setdefault(section, {}).update(changes)
+    for k in drop:
+        d["pair"].pop(k)
+    return d
+
+
+# (design, parameter named in the error, a fragment of the reason)
+CASES = [
+    (with_(shaft_angle=180.0), "shaft_angle", "[0°, 180°)"),
+    (with_(shaft_angle=-1.0), "shaft_angle", "[0°, 180°)"),
+    (with_(cone_angle=95.0), "cone_angle", "0 ≤ θ1 ≤ θ0"),
+    (with_(cone_angle=-2.0), "cone_angle", "0 ≤ θ1 ≤ θ0"),
+    (with_(ratio=0.0), "ratio", "positive"),
+    (with_(ratio=-8.0), "ratio", "positive"),
+    (with_(ratio=7.3), "ratio", "not an integer"),
+    (with_(teeth=0), "teeth", "at least one"),
+    (with_(teeth=2.5), "teeth", "whole"),
+    (with_(drop=("height",), t_end=0.0), "t_end", "empty"),
+    (with_(drop=("height",), t_end=-1.0), "t_end", "empty"),
+    (with_(height=4.0), "t_end", "contact ratio"),
+    (with_(t_start=-4.0), "m1", "m'_1"),
+    (with_(m1=-1.5), "m1", "positive"),
+    (with_(m1=0.0), "m1", "positive"),
+    (with_(n1=0.0), "n1", "positive"),
+    (with_(m2=-40.0), "m2", "m'_2"),
+    (with_(m1=float("nan")), "m1", "not finite"),
+    (with_(m2=float("inf")), "m2", "not finite"),
+    (with_(ratio="eight"), "ratio", "expected a number"),
+    (with_(colour="red"), "pair.colour", "unknown key"),
+    (dict(BASE, gears=1), "gears", "unknown key"),
+    (with_("tooth", depth=2.0, profile_radius=1.0), "depth", "r·(1 + sin φ)"),
+    (with_("tooth", depth=3.6, profile_radius=2.5), "depth", "flank arcs of a tooth cross"),
+    (with_("tooth", profile_radius=-1.0), "profile_radius", "positive radius"),
+    (with_("tooth", profile_angle=90.0), "profile_angle", "[0°, 90°)"),
+    (with_("tooth", thickness=1.0), "tooth.thickness", "unknown key"),
+    (with_("body", driving_bore=5.0), "driving_bore", "inside the root"),
+    (with_("body", margin=-1.0), "margin", "negative"),
+    (with_(drop=("m2",)), "m2", "missing"),
+    (with_(center_distance=20.0, shaft_angle=60.0), "m2", "not both"),
+    (with_(drop=("m2",), center_distance=20.0), "center_distance", "undefined at 90°"),
+    (with_(drop=("height",)), "t_end", "missing"),
+    (with_(t_end=5.0), "t_end", "not both"),
+    (with_(cone_angle=90.0), "height", "planar driving spiral"),
+    (with_(allow_low_contact_ratio="yes"), "allow_low_contact_ratio", "boolean"),
+    ({"name": 3, "pair": BASE["pair"]}, "name", "text"),
+    ({"name": "no pair"}, "pair", "no [pair]"),
+]
+
+
+@pytest.mark.parametrize("design,param,reason", CASES, ids=[c[1] + ":" + c[2] for c in CASES])
+def test_rule(design, param, reason):
+    with pytest.raises(DesignError) as e:
+        from_design(design)
+    assert e.value.parameter == param
+    msg = str(e.value)
+    assert msg.startswith(f"{param} = ")             # names the parameter and its value
+    assert "allowed:" in msg                          # the allowed range
+    assert reason in msg                              # and why
+
+
+def test_valid_base_and_examples():
+    from_design(BASE)
+    for name in sorted(os.listdir(os.path.dirname(example("x")))):
+        if name.endswith((".toml", ".json")):
+            p = load_design(example(name))
+            assert p.contact_ratio >= 1.0
+            assert math.isclose(p.N2, p.i * p.N1)
+
+
+def test_low_contact_ratio_allowed_explicitly():
+    p = from_design(with_(height=4.0, allow_low_contact_ratio=True))
+    assert p.contact_ratio < 1
+
+
+def test_center_distance_alternative():
+    d = with_(shaft_angle=60.0, cone_angle=20.0, drop=("m2",), center_distance=41.0)
+    p = from_design(d)
+    assert math.isclose(p.center_distance, 41.0)
+    assert math.isclose(p.m2, (41.0 - 1.5) * math.cos(math.radians(60)))
+
+
+def test_derived_defaults_fit_and_override():
+    p = from_design(BASE)
+    hmax = p.r * (1 + math.sin(p.profile_angle))
+    assert 0 < p.depth <= hmax
+    assert 2 * flank_inset(p.r, p.profile_angle, p.depth) < p.min_top_width
+    for j in (1, 2):
+        assert 0 < p.bore(j) < p.root_radius_min(j)
+    q = from_design(with_("tooth", profile_radius=0.5, depth=0.6))
+    assert q.r == 0.5 and q.depth == 0.6
+    # changing the geometry re-derives defaults that were not given
+    q2 = p.replace(m1=2.5)
+    assert q2.r != p.r
+
+
+def test_python_api_type_errors():
+    kw = dict(theta0=math.pi / 2, i=8.0, m1=1.5, n1=4.0, m2=12.0, N1=2, t1s=0.0, t1e=4.03)
+    PairParameters(**kw)
+    with pytest.raises(DesignError, match="teeth"):
+        PairParameters(**dict(kw, N1=2.0))
+    with pytest.raises(DesignError, match="m1"):
+        PairParameters(**dict(kw, m1="1.5"))
+
+
+def test_round_trip_design_file(tmp_path):
+    from freecad.linegear.core import write_design
+    p = load_design(example("intersecting_60deg.toml"))
+    for ext in ("toml", "json"):
+        f = tmp_path / f"d.{ext}"
+        write_design(p, str(f), resolved=True)
+        q = load_design(str(f))
+        assert q == p.replace(profile_radius=p.r, depth_input=p.depth, driving_bore=p.bore(1),
+                              driven_bore=p.bore(2), margin_input=p.margin,
+                              thickness_input=p.thickness)
+        assert math.isclose(q.r, p.r) and math.isclose(q.t1e, p.t1e)
+
+
+# -- through the CLI ---------------------------------------------------------------------------
+def linegear(*args):
+    code = ("import sys; sys.path.insert(0, %r); from freecad.linegear.cli import main; "
+            "sys.exit(main(sys.argv[1:]))" % MOD_LINK)
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                          timeout=60)
+
+
+@pytest.mark.parametrize("design,param,reason", CASES[::3] + CASES[-6:],
+                         ids=[c[1] for c in CASES[::3] + CASES[-6:]])
+def test_rule_through_cli(tmp_path, design, param, reason):
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(design))
+    r = linegear("check", str(f))
+    assert r.returncode == 2
+    assert r.stdout == ""
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert f"{param} = " in lines[0] and reason in lines[0] and "allowed:" in lines[0]
+
+
+@pytest.mark.parametrize("content", [b"", b"\x00\x01\x02\xff", b"[pair\nratio = ", b"x = 1\n"])
+def test_bad_files_through_cli(tmp_path, content):
+    f = tmp_path / "bad.toml"
+    f.write_bytes(content)
+    r = linegear("check", str(f))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in r.stderr
+
+
+def test_missing_file_through_cli(tmp_path):
+    r = linegear("check", str(tmp_path / "nope.toml"))
+    assert r.returncode == 2 and "nope.toml" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_check_ok_prints_quantities():
+    r = linegear("check", example("table1_no2.toml"))
+    assert r.returncode == 0, r.stderr
+    for word in ("theta2", "n2", "N2", "s1", "e1", "s2", "e2", "phi1FR", "phi2FR",
+                 "contact_ratio", "sigma1", "sigma2", "valid"):
+        assert word in r.stdout
+    assert "= 83 °" in r.stdout and "= 16" in r.stdout
+
+
+def test_sliding_csv_and_png(tmp_path):
+    import csv
+    import numpy as np
+    from freecad.linegear.core import sliding
+    out = tmp_path / "s.csv"
+    png = tmp_path / "s.png"
+    r = linegear("sliding", example("table1_no1.toml"), "--points", "11", "--csv", str(out),
+                 "--png", str(png))
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == ["t", "sigma1", "sigma2"] and len(rows) == 12
+    data = np.array(rows[1:], dtype=float)
+    s1, s2 = sliding.sliding_rates(load_design(example("table1_no1.toml")), data[:, 0])
+    assert np.allclose(data[:, 1], s1, atol=1e-11) and np.allclose(data[:, 2], s2, atol=1e-11)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20000
+    r = linegear("sliding", example("table1_no1.toml"), example("table1_no2.toml"),
+                 "--points", "5", "--csv", str(out))
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == ["design", "t", "sigma1", "sigma2"] and len(rows) == 11
+    r = linegear("sliding", example("table1_no1.toml"), "--points", "1")
+    assert r.returncode == 2 and "--points" in r.stderr
