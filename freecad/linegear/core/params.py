@@ -18,6 +18,10 @@ import numpy as np
 
 DEG = math.pi / 180.0
 INT_TOL = 1e-9          # tolerance for "N2 = i·N1 is an integer"
+MIN_LENGTH = 1e-3       # mm: 1 µm, below anything that can be made or measured
+MAX_LENGTH = 1e5        # mm: 100 m
+MAX_T = 1e4             # rad: |t| of the meshing range
+MAX_TEETH = 10000       # N1 and N2
 _ANGLE_TOL = 1e-12
 
 
@@ -361,7 +365,20 @@ def validate(p: PairParameters) -> None:
         raise DesignError("m1", p.m1, "m1 > 0", "the driving contact-curve radius must be positive")
     if p.n1 <= 0:
         raise DesignError("n1", p.n1, "n1 > 0", "the generatrix advance n1 must be positive")
+    for name, value in (("m1", p.m1), ("n1", p.n1), ("m2", abs(p.m2))):
+        if value > MAX_LENGTH or (name != "m2" and value < MIN_LENGTH):
+            raise DesignError(name, value, f"[{MIN_LENGTH:g}, {MAX_LENGTH:g}] mm",
+                              "outside the sizes a gear can have")
+    for name, value in (("t_start", p.t1s), ("t_end", p.t1e)):
+        if abs(value) > MAX_T:
+            raise DesignError(name, value, f"[-{MAX_T:g}, {MAX_T:g}] rad",
+                              "a meshing range this long is not a gear")
+    if p.N1 > MAX_TEETH:
+        raise DesignError("teeth", p.N1, f"[1, {MAX_TEETH}]", "too many teeth to build")
     n2 = p.i * p.N1
+    if n2 > MAX_TEETH:
+        raise DesignError("ratio", p.i, f"i·N1 ≤ {MAX_TEETH} (N1 = {p.N1})",
+                          f"the driven wheel would have N2 = {n2:.6g} teeth")
     if abs(n2 - round(n2)) > INT_TOL * max(1.0, n2) or round(n2) < 1:
         raise DesignError("ratio", p.i, f"i·N1 an integer (N1 = {p.N1})",
                           f"the driven tooth number N2 = i·N1 = {n2:.6g} is not an integer")
@@ -377,9 +394,9 @@ def validate(p: PairParameters) -> None:
     # m'_j is linear in t, so its ends bound it on the whole range
     for w, key in ((p.driving, "m1"), (p.driven, "m2")):
         mp = w.m_prime(np.array([w.t_start, w.t_end]))
-        if not (mp > 0).all():
+        if not (mp >= MIN_LENGTH).all():
             value = p.m1 if w.j == 1 else p.m2
-            raise DesignError(key, value, "m'_j(t) > 0 on the whole meshing range",
+            raise DesignError(key, value, f"m'_j(t) ≥ {MIN_LENGTH:g} mm on the whole meshing range",
                               f"the {'driving' if w.j == 1 else 'driven'} curve radius m'_{w.j} "
                               f"reaches {float(mp.min()):.6g} mm on [t_start, t_end]")
 
@@ -391,9 +408,16 @@ def validate(p: PairParameters) -> None:
     r = p.r
     if not r > 0:
         raise DesignError("profile_radius", r, "r > 0", "the profile arc needs a positive radius")
+    if not MIN_LENGTH <= r <= MAX_LENGTH:
+        raise DesignError("profile_radius", r, f"[{MIN_LENGTH:g}, {MAX_LENGTH:g}] mm",
+                          "the tooth would be too small to make" if r < MIN_LENGTH else
+                          "outside the sizes a gear can have")
     depth = p.depth
     hmax = r * (1 + math.sin(phi))
-    if not (0 < depth <= hmax * (1 + 1e-12)):
+    if not (MIN_LENGTH <= depth <= hmax * (1 + 1e-12)):
+        if 0 < depth < MIN_LENGTH:
+            raise DesignError("depth", depth, f"[{MIN_LENGTH:g}, {hmax:.6g}] mm",
+                              "the tooth would be too shallow to make")
         raise DesignError("depth", depth, f"(0, r·(1 + sin φ)] = (0, {hmax:.6g}] mm",
                           "a flank arc cannot reach deeper than r·(1 + sin φ)")
     width = p.min_top_width
@@ -412,8 +436,10 @@ def validate(p: PairParameters) -> None:
                                   "pass through the axis")
     # -- body ----------------------------------------------------------------------------------
     for name, value in (("margin", p.margin_input), ("thickness", p.thickness_input)):
-        if value is not None and value < 0:
-            raise DesignError(name, value, "≥ 0", "a body size cannot be negative")
+        if value is not None and not 0 <= value <= MAX_LENGTH:
+            raise DesignError(name, value, f"[0, {MAX_LENGTH:g}] mm",
+                              "a body size cannot be negative" if value < 0 else
+                              "outside the sizes a gear can have")
     for j, key in ((1, "driving_bore"), (2, "driven_bore")):
         b = p.bore(j)
         root = p.root_radius_min(j) if abs(math.cos(p.wheel(j).theta)) > 1e-9 \
