@@ -105,7 +105,7 @@ def check_accepted(p):
 
 
 @settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow],
-          derandomize=True)
+          derandomize=True, database=None)
 @given(designs())
 def test_generated_designs(d):
     STATS["tried"] += 1
