@@ -1,0 +1,287 @@
+"""Exact B-rep geometry of a line-gear pair (FreeCAD App + Part only, no document needed).
+
+Public functions (used by the document features, the exporter and the mesh check):
+
+- ``curve_bsplines(params, j)`` -> {name: Part.BSplineCurve}: the contact curves R_j1, R_j2
+  and the tooth-thickness auxiliary curves R_j1c, R_j2c of tooth 0 over the meshing range,
+  in the wheel's own curve frame (Eq. 9, 16, 23).
+- ``build_flank(params, j, which)`` -> Part.Shell: the flank Σ_j1 / Σ_j2 of tooth 0, swept the
+  paper's way (§1.2): the arc profile in the normal plane of the contact curve, swept along the
+  contact curve with the auxiliary curve as the steering ("X vector") curve.
+- ``build_wheel(params, j)`` -> Part.Solid: wheel j in its own curve frame (z = its axis).
+- ``wheel_placement(params, j, phi)`` -> FreeCAD.Placement of wheel j at meshing angle φ in the
+  fixed assembly frame of line-gear-math.md §4.
+- ``build_pair_shapes(params, phi=0)`` -> (driving, driven) solids placed in the assembly frame.
+
+Construction of a wheel (all in its curve frame):
+
+1. The blank W0 is the solid of revolution of the body profile (``core.geometry.body_profile``)
+   plus the tooth ring: the band between the top cone Σ_j3 (through the contact curves) and the
+   root cone (the top cone offset inwards by the depth), over the meshing range extended by the
+   body margin along the generatrix.  The ring's ends are perpendicular to the generatrix
+   (planes for θ = 0, cylinders for θ = 90°, cones in between): the teeth end flush there.
+2. The two flanks of one tooth are swept slightly beyond the blank on every side (above the top,
+   below the root, past both ends), so that they cut the ring transversally.
+3. The ring is split by the flanks; the tooth pieces are kept, the spaces dropped, and the faces
+   of body + teeth are assembled into one closed shell (faces shared by two kept pieces and
+   faces internal to a piece are left out).  See ``_assemble`` for the speed-up by symmetry.
+"""
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import Dict, Tuple
+
+import numpy as np
+
+import FreeCAD
+import Part
+
+from ..core import geometry as G
+from ..core.assembly import driven_placement, driving_placement
+from ..core.params import PairParameters
+
+V = FreeCAD.Vector
+
+CURVE_TOLERANCE = 1e-6          # mm, B-spline approximation of the analytic curves
+CURVE_DEGREE = 8
+CURVE_SAMPLES = 161             # analytic points fed to the approximation
+CURVE_NAMES = ("R1", "R2", "R1c", "R2c")   # first/second contact curve, first/second aux curve
+
+
+# ---------------------------------------------------------------------------------------------
+# small helpers
+# ---------------------------------------------------------------------------------------------
+def _vectors(points):
+    return [V(float(q[0]), float(q[1]), float(q[2])) for q in np.asarray(points)]
+
+
+def bspline_through(points, tolerance=CURVE_TOLERANCE) -> Part.BSplineCurve:
+    """Low-pole B-spline approximating analytic points (chord-length parameters)."""
+    c = Part.BSplineCurve()
+    c.approximate(Points=_vectors(points), DegMax=CURVE_DEGREE, Tolerance=tolerance)
+    return c
+
+
+def matrix3(rot) -> FreeCAD.Matrix:
+    """FreeCAD.Matrix of a 3×3 rotation (numpy)."""
+    r = np.asarray(rot, dtype=float)
+    return FreeCAD.Matrix(r[0, 0], r[0, 1], r[0, 2], 0.0,
+                          r[1, 0], r[1, 1], r[1, 2], 0.0,
+                          r[2, 0], r[2, 1], r[2, 2], 0.0,
+                          0.0, 0.0, 0.0, 1.0)
+
+
+def placement_of(pl) -> FreeCAD.Placement:
+    """FreeCAD.Placement of a core ``Placement`` (origin + rotation)."""
+    m = matrix3(pl.rotation)
+    m.A14, m.A24, m.A34 = (float(v) for v in pl.origin)
+    return FreeCAD.Placement(m)
+
+
+def _rotated(shape, rot):
+    s = shape.copy()
+    s.transformShape(matrix3(rot))
+    return s
+
+
+def _half_plane_point(rho_z):
+    return V(float(rho_z[0]), 0.0, float(rho_z[1]))
+
+
+# ---------------------------------------------------------------------------------------------
+# curves
+# ---------------------------------------------------------------------------------------------
+def analytic_curve(params: PairParameters, j: int, name: str, t):
+    """Analytic points of curve ``name`` (see CURVE_NAMES) of wheel j at parameters t."""
+    w = params.wheel(j)
+    if name == "R1":
+        return G.contact_curve(w, t, 1)                                   # Eq. 9
+    if name == "R2":
+        return G.contact_curve(w, t, 2)                                   # Eq. 16
+    if name == "R1c":
+        return G.aux_curve(w, t, params.r, params.profile_angle, 1)       # Eq. 23
+    if name == "R2c":
+        return G.aux_curve(w, t, params.r, params.profile_angle, 2)       # Eq. 23
+    raise KeyError(name)
+
+
+def curve_bspline(params: PairParameters, j: int, name: str, t0=None, t1=None):
+    w = params.wheel(j)
+    t0 = w.t_start if t0 is None else t0
+    t1 = w.t_end if t1 is None else t1
+    t = np.linspace(t0, t1, CURVE_SAMPLES)
+    return bspline_through(analytic_curve(params, j, name, t))
+
+
+def curve_bsplines(params: PairParameters, j: int) -> Dict[str, Part.BSplineCurve]:
+    """Contact and auxiliary curves of tooth 0 of wheel j over the meshing range."""
+    return {name: curve_bspline(params, j, name) for name in CURVE_NAMES}
+
+
+# ---------------------------------------------------------------------------------------------
+# flanks (the paper's sweep)
+# ---------------------------------------------------------------------------------------------
+def _flank_extension(params: PairParameters, j: int):
+    """(Δt beyond each end, δ below the root, δ above the top) for the cutting flanks."""
+    w = params.wheel(j)
+    r, phi = params.r, params.profile_angle
+    # past both ring ends: the margin along the generatrix plus the profile's own reach
+    dt = (1.5 * params.margin + 2.0 * r + 0.05) / w.n
+    hmax = r * (1.0 + math.sin(phi))
+    d_below = params.depth + 0.5 * (hmax - params.depth)
+    delta_root_ext, delta_top = G.flank_delta_range(r, phi, d_below)
+    if hmax - params.depth < 1e-3 * r:
+        delta_root_ext = math.pi / 2.0        # arc already reaches its deepest point
+    delta_top_ext = delta_top + 0.25 * (math.pi / 2.0 - phi)
+    return dt, delta_root_ext, delta_top_ext
+
+
+def build_flank(params: PairParameters, j: int, which: int, t0=None, t1=None,
+                delta0=None, delta1=None) -> Part.Shape:
+    """Sweep of the arc profile (δ from delta0 to delta1, default root to top) along the
+    contact curve R_jw over [t0, t1], steered by the auxiliary curve R_jwc (§1.2)."""
+    w = params.wheel(j)
+    r, phi = params.r, params.profile_angle
+    t0 = w.t_start if t0 is None else t0
+    t1 = w.t_end if t1 is None else t1
+    d_root, d_top = G.flank_delta_range(r, phi, params.depth)
+    delta0 = d_root if delta0 is None else delta0
+    delta1 = d_top if delta1 is None else delta1
+    cname, aname = ("R1", "R1c") if which == 1 else ("R2", "R2c")
+    spine = curve_bspline(params, j, cname, t0, t1)
+    # the steering curve must cross every normal plane of the spine: extend it a little
+    ext = 0.02 * (t1 - t0)
+    aux = curve_bspline(params, j, aname, t0 - ext, t1 + ext)
+    deltas = np.array([delta0, 0.5 * (delta0 + delta1), delta1])
+    arc_pts = G.flank_surface(w, np.full(3, t0), deltas, r, phi, which)    # Eq. 24
+    arc = Part.Arc(*_vectors(arc_pts))
+    ps = Part.BRepOffsetAPI.MakePipeShell(Part.Wire(spine.toShape()))
+    ps.setAuxiliarySpine(Part.Wire(aux.toShape()), False, 0)
+    ps.add(Part.Wire(arc.toShape()), False, False)
+    ps.build()
+    return ps.shape()
+
+
+def _cutting_flanks(params: PairParameters, j: int):
+    w = params.wheel(j)
+    dt, d0, d1 = _flank_extension(params, j)
+    return [build_flank(params, j, which, w.t_start - dt, w.t_end + dt, d0, d1)
+            for which in (1, 2)]
+
+
+# ---------------------------------------------------------------------------------------------
+# body and ring
+# ---------------------------------------------------------------------------------------------
+def _ring_profile(params: PairParameters, j: int):
+    """(ρ, z) quad of the tooth ring: top cone to root cone, meshing range ± margin."""
+    w = params.wheel(j)
+    st, ct = math.sin(w.theta), math.cos(w.theta)
+    gdir = np.array([st, -ct])             # generatrix in the half-plane
+    inward = np.array([-ct, -st])          # x in the half-plane
+    a = G.profile_point(w, w.t_start, 0.0) - params.margin * gdir
+    b = G.profile_point(w, w.t_end, 0.0) + params.margin * gdir
+    return [a, b, b + params.depth * inward, a + params.depth * inward]
+
+
+def _planar_face(poly):
+    pts = [_half_plane_point(q) for q in poly]
+    pts.append(pts[0])
+    return Part.Face(Part.makePolygon(pts))
+
+
+def _blank(params: PairParameters, j: int):
+    """(body solid, ring solid) of revolution sharing the root-cone face."""
+    fb = _planar_face(G.body_profile(params, j))
+    fr = _planar_face(_ring_profile(params, j))
+    _, pieces = fb.generalFuse([fr])
+    comp = Part.Compound(pieces[0] + pieces[1])
+    rev = comp.revolve(V(0, 0, 0), V(0, 0, 1), 360.0)
+    body_probe = _body_probe(params, j)
+    solids = rev.Solids
+    body = [s for s in solids if s.isInside(body_probe, 1e-9, True)]
+    ring = [s for s in solids if not s.isInside(body_probe, 1e-9, True)]
+    if len(body) != 1 or len(ring) != 1:
+        raise RuntimeError("wheel blank: expected one body and one ring solid")
+    return body[0], ring[0]
+
+
+def _body_probe(params, j):
+    w = params.wheel(j)
+    tm = 0.5 * (w.t_start + w.t_end)
+    return _half_plane_point(G.profile_point(w, tm, params.depth * 1.001 + 1e-6))
+
+
+def tooth_probe(params: PairParameters, j: int, k: int = 0):
+    """A point inside tooth k of wheel j (the arc centre R_j1c at mid-range)."""
+    w = params.wheel(j)
+    tm = 0.5 * (w.t_start + w.t_end)
+    q = G.aux_curve(w, tm, params.r, params.profile_angle, 1)
+    return V(*(G.tooth_rotation(w, k) @ q))
+
+
+def _assemble(kept):
+    """One closed solid from pieces of one general fuse (they share their common faces)."""
+    count = Counter()
+    faces = {}
+    for s in kept:
+        for f in s.Faces:
+            if f.Orientation == "Internal":
+                continue
+            h = f.hashCode()
+            count[h] += 1
+            faces[h] = f
+    shell = Part.Shell([faces[h] for h, c in count.items() if c == 1])
+    return Part.Solid(shell)
+
+
+def build_wheel(params: PairParameters, j: int) -> Part.Shape:
+    """Wheel j (1 driving, 2 driven) as one solid in its own curve frame."""
+    w = params.wheel(j)
+    body, ring = _blank(params, j)
+    f1, f2 = _cutting_flanks(params, j)
+    tools = []
+    for k in range(w.N):
+        rot = G.tooth_rotation(w, k)
+        tools.append(_rotated(f1, rot))
+        tools.append(_rotated(f2, rot))
+    result, _ = Part.Compound([body, ring]).generalFuse(tools)
+    pieces = result.Solids
+    body_probe = _body_probe(params, j)
+    kept = []
+    for piece in pieces:
+        if piece.isInside(body_probe, 1e-9, True):
+            kept.append(piece)
+            continue
+        box = piece.BoundBox
+        for k in range(w.N):
+            q = tooth_probe(params, j, k)
+            if box.isInside(q) and piece.isInside(q, 1e-9, True):
+                kept.append(piece)
+                break
+    if len(kept) != w.N + 1:
+        raise RuntimeError(f"wheel {j}: found {len(kept) - 1} teeth, expected {w.N}")
+    solid = _assemble(kept)
+    if not solid.isValid():
+        solid.fix(1e-7, 1e-7, 1e-7)
+    return solid
+
+
+# ---------------------------------------------------------------------------------------------
+# placement in the assembly (line-gear-math.md §4)
+# ---------------------------------------------------------------------------------------------
+def wheel_placement(params: PairParameters, j: int, phi: float) -> FreeCAD.Placement:
+    """Placement of wheel j at driving rotation φ [rad]: driving turned by φ about +Z, driven
+    by −φ/i about its axis u2 through O2."""
+    pl = driving_placement(params, phi) if j == 1 else driven_placement(params, phi)
+    return placement_of(pl)
+
+
+def build_pair_shapes(params: PairParameters, phi: float = 0.0) -> Tuple[Part.Shape, Part.Shape]:
+    """(driving, driven) solids placed in the assembly frame at meshing angle φ [rad]."""
+    out = []
+    for j in (1, 2):
+        s = build_wheel(params, j)
+        s.Placement = wheel_placement(params, j, phi)
+        out.append(s)
+    return tuple(out)
