@@ -155,13 +155,17 @@ def test_unplug_mid_stream_keeps_what_was_read(tmp_path):
     model = RigModel(8.0, speed_rpm=120.0, period_ms=2.0, seed=2)
     sim = PtySimulator(model, realtime=False, block=True)
     rec = RecorderThread(sim.device, str(out))
-    sim.run(max_samples=800, unplug_at_end=True)
+    sim.run(max_samples=100)
+    assert rec.wait_for(50) >= 50
+    sim.run(max_samples=700, unplug_at_end=True)           # pulled while lines are in flight
     res = rec.join(stop=False)
     assert res.status == recorder.DISCONNECTED
     rows = read_recording(out).samples()
     delivered = sim.delivered_samples()
-    assert 400 <= len(rows) <= 800
-    assert rows == delivered[:len(rows)]
+    assert len(delivered) == 800
+    assert 50 <= len(rows) <= 800
+    assert rows == delivered[:len(rows)]                    # nothing lost before, no duplicate
+    assert rows == rec.received                             # everything read was written
 
 
 def test_device_restart_ends_recording_with_data_kept(tmp_path):
