@@ -46,23 +46,14 @@ def _check_out(path, exts, what):
             raise UsageError(f"{what} = {path!r}: the directory {d} does not exist")
 
 
-def optimised_design(result, keep_height: bool, height=None) -> dict:
-    """The design dictionary of the result.  With a fixed height the file keeps ``height``
-    (``height``: the design file's own value, written unchanged when the height was fixed)."""
-    d = result.after.replace(name=f"{result.before.name} (optimised)").to_design()
-    if keep_height and "t_end" not in result.free:
-        pair = d["pair"]
-        pair.pop("t_end", None)
-        fixed = height is not None and "height" not in result.free
-        pair["height"] = float(height) if fixed else result.after.height
-    return d
-
-
-def write_optimised(result, path: str, keep_height: bool, height=None) -> None:
+def write_optimised(result, path: str, height=None) -> None:
+    """Write the optimised design (TOML or JSON by extension); ``height``: the design file's
+    fixed height, written unchanged."""
     from ..core.design import dumps_toml, write_design
-    d = optimised_design(result, keep_height, height)
+    name = f"{result.before.name} (optimised)"
+    d = result.design(fixed_height=height, name=name)
     if "height" not in d["pair"]:
-        write_design(result.after.replace(name=d["name"]), path)
+        write_design(result.after.replace(name=name), path)
         return
     with open(path, "w", encoding="utf-8") as fh:                 # as write_design, with height
         if path.lower().endswith(".json"):
@@ -125,8 +116,7 @@ def run(args) -> int:
                       bounds=bounds, keep_height=keep_height, seed=args.seed)
     print(format_table(result))
     if args.out:
-        write_optimised(result, args.out, keep_height,
-                        raw["pair"].get("height") if keep_height else None)
+        write_optimised(result, args.out, raw["pair"].get("height") if keep_height else None)
         print(f"wrote {args.out}")
     if args.png:
         plot_before_after(result, args.png)

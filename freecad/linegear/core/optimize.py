@@ -274,10 +274,12 @@ class Problem:
                 if not lo < hi:
                     raise DesignError(f"bounds {name}", rng, "LO < HI",
                                       "the lower bound must be below the upper bound")
-                if lo < dom_lo or hi > dom_hi or (dom_lo == 0.0 and lo <= 0.0
-                                                  and name != "cone_angle"):
+                tol = 1e-9 * max(1.0, abs(dom_hi) if math.isfinite(dom_hi) else 1.0)
+                if lo < dom_lo - tol or hi > dom_hi + tol or (dom_lo == 0.0 and lo <= 0.0
+                                                              and name != "cone_angle"):
                     raise DesignError(f"bounds {name}", rng, dom_text,
                                       "the bounds leave the parameter's valid domain")
+                lo, hi = max(lo, dom_lo), min(hi, dom_hi)       # round-off at the domain ends
             else:
                 lo, hi = default_bounds(name, p, self.keep_height)
             if not hi > lo:
@@ -365,10 +367,25 @@ class OptimizationResult:
     message: str
     values_before: Dict[str, float] = field(default_factory=dict)
     values_after: Dict[str, float] = field(default_factory=dict)
+    keep_height: bool = False
 
     @property
     def x(self):
         return np.array([self.values_after[n] for n in self.free])
+
+    def design(self, fixed_height: Optional[float] = None, name: Optional[str] = None) -> dict:
+        """The design dictionary (design-file layout) of the optimised pair.  When the height
+        was kept (or freed) the range end is written as ``height``, so the file keeps the
+        user's choice; ``fixed_height`` (the design file's own value) is written unchanged
+        when the height was fixed, avoiding round-off.  ``name``: the design name (default:
+        the original name)."""
+        d = self.after.replace(name=self.before.name if name is None else name).to_design()
+        if (self.keep_height or "height" in self.free) and "t_end" not in self.free:
+            pair = d["pair"]
+            pair.pop("t_end", None)
+            fixed = fixed_height is not None and "height" not in self.free
+            pair["height"] = float(fixed_height) if fixed else self.after.height
+        return d
 
 
 def _why(e: DesignError) -> str:
@@ -540,7 +557,7 @@ def optimize(p: PairParameters, free, objective: str = "max", target: Optional[f
         bounds={v.name: (v.lo, v.hi) for v in problem.variables}, range_rule=problem.range_rule,
         summary_before=sliding_summary(p), summary_after=sliding_summary(after), change=change,
         evaluations=func.count, message=message, values_before=values_before,
-        values_after=values_after)
+        values_after=values_after, keep_height=problem.keep_height)
 
 
 def _target_search(problem: Problem, func: _Counter, S: float, seed: int, maxiter: int,

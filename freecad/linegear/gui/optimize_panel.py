@@ -1,0 +1,306 @@
+""""Optimise sliding" task panel: choose the free parameters (with their bounds), the objective
+(max |σ|, RMS σ, or a target max |σ| ≤ S), run the core optimiser (``core.optimize``) in a
+background thread, see the before/after curves of σ1 and σ2 and the before/after table, and
+apply the result to the pair as one undo step.
+
+The numbers are the core's: ``optimize.optimize`` on ``model.pair_parameters(pair)``, the same
+as ``linegear optimize``.  A pair whose range ends with ``Height`` keeps that height fixed
+(t1e follows t1s, n1 and θ1), one ending with ``TEnd`` keeps its t-range.  Needs scipy and
+matplotlib (imported when the panel opens)."""
+import threading
+
+import FreeCAD
+import FreeCADGui
+
+from ..core import sliding
+from ..core.params import DesignError
+from . import icon
+from .qt import QtCore, QtGui, QtWidgets
+
+POINTS = 301
+OBJECTIVES = (("max", "minimise max |σ| (both wheels)"),
+              ("rms", "minimise RMS σ"),
+              ("target", "reach max |σ| ≤ S, smallest change"))
+LABELS = {"cone_angle": "θ1 cone angle", "m1": "m1", "n1": "n1", "m2": "m2",
+          "t_start": "t1s start", "t_end": "t1e end", "height": "height"}
+
+
+def _canvas_class():
+    try:
+        from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
+    except ImportError:                      # matplotlib < 3.5
+        from matplotlib.backends.backend_qt5agg import FigureCanvasQTAgg
+    return FigureCanvasQTAgg
+
+
+class OptimizeTaskPanel:
+    """Task panel optimising the sliding rates of one LineGearPair ``pair_obj``."""
+
+    def __init__(self, pair_obj):
+        from .. import model
+        from ..core import optimize as op
+        from matplotlib.figure import Figure
+        self.op = op
+        self.pair = pair_obj
+        self.before = model.pair_parameters(pair_obj)          # DesignError if invalid
+        raw = model.design_from_properties(pair_obj)
+        self.keep_height = "height" in raw["pair"]
+        self.fixed_height = raw["pair"].get("height")
+        self.range_end = "height" if self.keep_height else "t_end"
+        self.names = ["cone_angle", "m1", "n1", "m2", "t_start", self.range_end]
+        self.result = None
+        self.error = None
+        self.applied = False
+        self._thread = None
+        self._outcome = None
+
+        self.form = QtWidgets.QWidget()
+        self.form.setObjectName("LineGearOptimize")
+        self.form.setWindowTitle("Optimise sliding")
+        self.form.setWindowIcon(QtGui.QIcon(icon("LineGear_Optimize")))
+        layout = QtWidgets.QVBoxLayout(self.form)
+
+        head = QtWidgets.QLabel(
+            "%s — %s" % (pair_obj.Label, "driving height %.6g mm fixed" % self.before.height
+                         if self.keep_height else "t-range [%.6g, %.6g] kept"
+                         % (self.before.t1s, self.before.t1e)))
+        head.setWordWrap(True)
+        layout.addWidget(head)
+
+        # free parameters with their bounds (defaults from the core)
+        box = QtWidgets.QGroupBox("Free parameters and bounds")
+        grid = QtWidgets.QGridLayout(box)
+        for col, text in enumerate(("", "low", "high", "")):
+            grid.addWidget(QtWidgets.QLabel(text), 0, col)
+        self.checks, self.lo, self.hi = {}, {}, {}
+        values = op.parameter_values(self.before)
+        for row, name in enumerate(self.names, start=1):
+            cb = QtWidgets.QCheckBox("%s = %.6g" % (LABELS[name], values[name]))
+            cb.setObjectName("free_" + name)
+            try:
+                lo, hi = op.default_bounds(name, self.before, self.keep_height)
+                can_vary = hi > lo
+            except DesignError:
+                lo, hi, can_vary = values[name], values[name], False
+            spins = []
+            for v in (lo, hi):
+                sp = QtWidgets.QDoubleSpinBox()
+                sp.setDecimals(6)
+                sp.setRange(-1e6, 1e6)
+                sp.setMaximumWidth(96)
+                sp.setValue(v)
+                sp.setEnabled(False)
+                spins.append(sp)
+            self.lo[name], self.hi[name] = spins
+            spins[0].setObjectName("lo_" + name)
+            spins[1].setObjectName("hi_" + name)
+            cb.setEnabled(can_vary)
+            cb.toggled.connect(lambda on, s=spins: [x.setEnabled(on) for x in s])
+            self.checks[name] = cb
+            grid.addWidget(cb, row, 0)
+            grid.addWidget(spins[0], row, 1)
+            grid.addWidget(spins[1], row, 2)
+            grid.addWidget(QtWidgets.QLabel(op.UNITS[name]), row, 3)
+        for name in ("cone_angle", "m1"):          # the paper's choice: shape the driving curve
+            if self.checks[name].isEnabled():
+                self.checks[name].setChecked(True)
+        layout.addWidget(box)
+
+        row = QtWidgets.QHBoxLayout()
+        self.objective = QtWidgets.QComboBox()
+        self.objective.setObjectName("objective")
+        for key, text in OBJECTIVES:
+            self.objective.addItem(text, key)
+        self.target = QtWidgets.QDoubleSpinBox()
+        self.target.setObjectName("target")
+        self.target.setDecimals(6)
+        self.target.setRange(1e-6, 10.0)
+        self.target.setSingleStep(0.001)
+        self.target.setValue(0.01)
+        self.target.setPrefix("S = ")
+        self.target.setEnabled(False)
+        self.objective.currentIndexChanged.connect(
+            lambda _i: self.target.setEnabled(self.objective_key() == "target"))
+        row.addWidget(self.objective, 1)
+        row.addWidget(self.target)
+        layout.addLayout(row)
+
+        row = QtWidgets.QHBoxLayout()
+        self.run_button = QtWidgets.QPushButton("Run")
+        self.run_button.setObjectName("run")
+        self.run_button.clicked.connect(self.run)
+        self.apply_button = QtWidgets.QPushButton("Apply to pair")
+        self.apply_button.setObjectName("apply")
+        self.apply_button.setEnabled(False)
+        self.apply_button.clicked.connect(self.apply)
+        row.addWidget(self.run_button)
+        row.addWidget(self.apply_button)
+        layout.addLayout(row)
+
+        self.status = QtWidgets.QLabel()
+        self.status.setObjectName("status")
+        self.status.setWordWrap(True)
+        self.status.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        layout.addWidget(self.status)
+
+        self.figure = Figure(figsize=(6.0, 3.6), dpi=90)
+        self.canvas = _canvas_class()(self.figure)
+        self.canvas.setMinimumSize(300, 300)
+        layout.addWidget(self.canvas, 1)
+
+        self.table = QtWidgets.QLabel()
+        self.table.setObjectName("table")
+        self.table.setFont(QtGui.QFont("Monospace"))
+        self.table.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        layout.addWidget(self.table)
+
+        self._timer = QtCore.QTimer()
+        self._timer.setInterval(100)
+        self._timer.timeout.connect(self._poll)
+        self.draw()
+        s = op.sliding_summary(self.before)
+        self.status.setText("now: max |σ1| = %.6g, max |σ2| = %.6g, contact ratio ε = %.4g"
+                            % (s["sigma1_absmax"], s["sigma2_absmax"], s["contact_ratio"]))
+
+    # -- inputs -----------------------------------------------------------------------------
+    def objective_key(self):
+        return self.objective.itemData(self.objective.currentIndex())
+
+    def free_names(self):
+        return [n for n in self.names if self.checks[n].isChecked()]
+
+    def bounds(self):
+        return {n: (self.lo[n].value(), self.hi[n].value()) for n in self.free_names()}
+
+    def set_free(self, names):
+        """Check exactly ``names`` (scripting and tests)."""
+        for n in self.names:
+            self.checks[n].setChecked(n in names)
+
+    # -- running ----------------------------------------------------------------------------
+    def running(self):
+        return self._thread is not None and self._thread.is_alive()
+
+    def run(self):
+        """Start the optimiser in a background thread (the core is pure Python/numpy)."""
+        if self.running():
+            return False
+        key = self.objective_key()
+        kwargs = dict(free=self.free_names(), objective="max" if key == "target" else key,
+                      target=self.target.value() if key == "target" else None,
+                      bounds=self.bounds(), keep_height=self.keep_height)
+        self.result, self.error, self._outcome = None, None, None
+        self.apply_button.setEnabled(False)
+        self.run_button.setEnabled(False)
+        self.status.setText("optimising %s …" % ", ".join(kwargs["free"]) if kwargs["free"]
+                            else "optimising …")
+
+        def work():
+            try:
+                self._outcome = ("ok", self.op.optimize(self.before, **kwargs))
+            except DesignError as e:
+                self._outcome = ("error", str(e))
+            except Exception as e:                     # reported in the panel, not lost
+                self._outcome = ("error", "%s: %s" % (type(e).__name__, e))
+
+        self._thread = threading.Thread(target=work, name="LineGearOptimize", daemon=True)
+        self._thread.start()
+        self._timer.start()
+        return True
+
+    def wait(self, timeout=300.0):
+        """Block until the running optimisation ends and show its outcome (tests, scripts)."""
+        if self._thread is not None:
+            self._thread.join(timeout)
+        self._poll()
+        return self.result
+
+    def _poll(self):
+        if self.running() or self._outcome is None:
+            return
+        self._timer.stop()
+        kind, value = self._outcome
+        self._outcome = None
+        self._thread = None
+        self.run_button.setEnabled(True)
+        if kind == "ok":
+            self.result = value
+            self.apply_button.setEnabled(True)
+            self.status.setText("%s; normalised change %.4g; %d design evaluations"
+                                % (value.message, value.change, value.evaluations))
+            self.table.setText(self.table_text(value))
+        else:
+            self.error = value
+            self.status.setText("⚠ " + value)
+            FreeCAD.Console.PrintWarning("LineGear optimise: %s\n" % value)
+        self.draw()
+
+    # -- output -----------------------------------------------------------------------------
+    def table_text(self, r):
+        op = self.op
+        lines = ["%-18s %14s %14s" % ("", "before", "after")]
+        for name in self.names:
+            lines.append("%s %-16s %14.8g %14.8g" % ("*" if name in r.free else " ",
+                                                     "%s [%s]" % (name, op.UNITS[name]),
+                                                     r.values_before[name],
+                                                     r.values_after[name]))
+        for key, label in (("sigma1_absmax", "max |σ1|"), ("sigma2_absmax", "max |σ2|"),
+                           ("rms", "RMS σ"), ("contact_ratio", "contact ratio ε")):
+            lines.append("  %-16s %14.6g %14.6g" % (label, r.summary_before[key],
+                                                    r.summary_after[key]))
+        return "\n".join(lines)
+
+    def draw(self):
+        from ..cli.design_cmds import draw_sliding
+        series = []
+        for label, q in (("before", self.before),
+                         ("after", self.result.after if self.result is not None else None)):
+            if q is not None:
+                t, s1, s2 = sliding.sample(q, POINTS)
+                series.append((label, t, s1, s2))
+        self.axes = draw_sliding(self.figure, series, "Sliding rates before/after")
+        self.canvas.draw_idle()
+        return series
+
+    # -- applying ---------------------------------------------------------------------------
+    def apply(self):
+        """Set the optimised parameters on the pair: one undo step ("Optimise sliding")."""
+        from .. import model
+        if self.result is None:
+            return False
+        doc = self.pair.Document
+        design = self.result.design(fixed_height=self.fixed_height)
+        doc.openTransaction("Optimise sliding")
+        try:
+            model.set_parameters(self.pair, design)
+            doc.recompute()
+        except Exception:
+            doc.abortTransaction()
+            raise
+        doc.commitTransaction()
+        self.applied = True
+        self.before = model.pair_parameters(self.pair)
+        self.apply_button.setEnabled(False)
+        self.status.setText("applied to %s (Edit ▸ Undo reverts it)" % self.pair.Label)
+        return True
+
+    # -- task panel protocol ----------------------------------------------------------------
+    def getStandardButtons(self):
+        return int(QtWidgets.QDialogButtonBox.Ok | QtWidgets.QDialogButtonBox.Cancel)
+
+    def accept(self):
+        """OK: apply a result not applied yet, then close."""
+        if self.running():
+            self.wait()
+        if self.result is not None and not self.applied:
+            self.apply()
+        return self._close()
+
+    def reject(self):
+        """Cancel: close; the pair keeps what was applied (undo reverts it)."""
+        return self._close()
+
+    def _close(self):
+        self._timer.stop()
+        FreeCADGui.Control.closeDialog()
+        return True
