@@ -705,13 +705,15 @@ def draw_instant_ratio(fig, a: RigAnalysis, title: str = "Instant transmission r
                                           (REVERSE, -1, "b) reverse rotation"))):
         ax = fig.add_subplot(2, 1, k + 1)
         m = a.used & (a.direction == sgn)
-        ax.plot(a.t_mid[m], a.instant[m], ".-", lw=0.8, ms=3, label="instant ratio")
+        x = np.where(m, a.t_mid, np.nan)               # NaN breaks the line between runs
+        y = np.where(m, a.instant, np.nan)
+        ax.plot(x, y, ".-", lw=0.8, ms=3, label="instant ratio")
         ax.axhline(a.ratio, color="C3", lw=1.0, label=f"design i = {a.ratio:g}")
         s = a.stats[name]
         if s is not None:
-            tag += (f": mean {s.mean:.5f} ({100 * s.rel_error_mean:+.4f} %), "
-                    f"max |err| {100 * s.max_rel_error:.3f} %")
-        ax.set_title(tag, fontsize="medium")
+            tag += (f"\nmean {s.mean:.5f} ({100 * s.rel_error_mean:+.4f} %), "
+                    f"max |instant error| {100 * s.max_rel_error:.3f} %, n = {s.n}")
+        ax.set_title(tag, fontsize="small")
         ax.set_xlabel("time [s]")
         ax.set_ylabel("Δφ1 / Δφ2")
         ax.grid(True, alpha=0.3)
