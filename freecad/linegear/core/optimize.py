@@ -460,7 +460,7 @@ def _global_search(problem: Problem, func, seed: int, maxiter: int, extra=(), co
         res = differential_evolution(
             func, list(zip(problem.lo, problem.hi)), seed=seed, maxiter=maxiter,
             init=_initial_population(problem, seed, extra), strategy="best1bin",
-            mutation=(0.5, 1.0), recombination=0.7, tol=1e-10, atol=1e-14, polish=False,
+            mutation=(0.5, 1.0), recombination=0.7, tol=1e-7, atol=1e-10, polish=False,
             updating="immediate", workers=1, **kw)
     return np.clip(res.x, problem.lo, problem.hi)
 
