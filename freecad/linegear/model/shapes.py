@@ -123,18 +123,22 @@ def curve_bsplines(params: PairParameters, j: int) -> Dict[str, Part.BSplineCurv
 # flanks (the paper's sweep)
 # ---------------------------------------------------------------------------------------------
 def _flank_extension(params: PairParameters, j: int):
-    """(Δt beyond each end, δ below the root, δ above the top) for the cutting flanks."""
+    """(Δt before t_start, Δt after t_end, δ below the root, δ above the top) of the cutting
+    flanks: just enough to cross the ring ends, the root and the top transversally."""
     w = params.wheel(j)
     r, phi = params.r, params.profile_angle
-    # past both ring ends: the margin along the generatrix plus the profile's own reach
-    dt = (1.5 * params.margin + 2.0 * r + 0.05) / w.n
     hmax = r * (1.0 + math.sin(phi))
     d_below = params.depth + 0.5 * (hmax - params.depth)
     delta_root_ext, delta_top = G.flank_delta_range(r, phi, d_below)
     if hmax - params.depth < 1e-3 * r:
-        delta_root_ext = math.pi / 2.0        # arc already reaches its deepest point
+        delta_root_ext = math.pi / 2.0        # the arc already reaches its deepest point
     delta_top_ext = delta_top + 0.25 * (math.pi / 2.0 - phi)
-    return dt, delta_root_ext, delta_top_ext
+    # a profile point sits r(cos φ + cos δ)·kv off the spine; kv·g = −m'/v, |m'/v| < 1, so
+    # along the generatrix the profile reaches r(1 − cos φ) ahead of and r·cos φ behind it
+    pad = 0.1 * params.depth + 1e-3
+    dt_start = (params.margin + r * (1.0 - math.cos(phi)) + pad) / w.n
+    dt_end = (params.margin + r * math.cos(phi) + pad) / w.n
+    return dt_start, dt_end, delta_root_ext, delta_top_ext
 
 
 def build_flank(params: PairParameters, j: int, which: int, t0=None, t1=None,
@@ -165,8 +169,8 @@ def build_flank(params: PairParameters, j: int, which: int, t0=None, t1=None,
 
 def _cutting_flanks(params: PairParameters, j: int):
     w = params.wheel(j)
-    dt, d0, d1 = _flank_extension(params, j)
-    return [build_flank(params, j, which, w.t_start - dt, w.t_end + dt, d0, d1)
+    dt0, dt1, d0, d1 = _flank_extension(params, j)
+    return [build_flank(params, j, which, w.t_start - dt0, w.t_end + dt1, d0, d1)
             for which in (1, 2)]
 
 
@@ -220,39 +224,121 @@ def tooth_probe(params: PairParameters, j: int, k: int = 0):
     return V(*(G.tooth_rotation(w, k) @ q))
 
 
-def _assemble(kept):
-    """One closed solid from pieces of one general fuse (they share their common faces)."""
+def _sector_surface(params: PairParameters, j: int) -> Part.Face:
+    """Helicoidal boundary S of the fundamental sector of wheel j: the ruled surface swept by
+    the half-plane line through the middle of the tooth space before tooth 0 (azimuth of R_j1
+    turned back by π/(2N)), perpendicular to the generatrix (along x), from above the top
+    through the ring and the whole body.  Rot(k·2π/N)·S bounds the sector on the other side;
+    the wheel is N rotated copies of that sector."""
+    w = params.wheel(j)
+    st, ct = math.sin(w.theta), math.cos(w.theta)
+    gdir = np.array([st, -ct])
+    inward = np.array([-ct, -st])
+    top0 = G.profile_point(w, 0.0, 0.0)
+    verts = np.vstack([G.body_profile(params, j), np.array(_ring_profile(params, j))])
+    t_of = (verts - top0) @ gdir / w.n           # generatrix position of each vertex, in t
+    x_of = (verts - top0) @ inward               # depth below the top line
+    pad = 0.25 * params.depth
+    span = float(t_of.max() - t_of.min())
+    t_lo = float(t_of.min()) - 0.02 * span - pad / w.n
+    t_hi = float(t_of.max()) + 0.02 * span + pad / w.n
+    x_out = -0.5 * params.depth
+    rho_stop = 0.5 * params.bore(j)
+    x_deep = float(x_of.max()) + pad
+    t = np.linspace(t_lo, t_hi, 41)
+    tops = G.profile_point(w, t, 0.0)
+    if (tops[:, 0] - x_deep * ct).min() >= rho_stop or ct < 1e-9:
+        x_in = np.full_like(t, x_deep)
+    else:                                         # stop short of the axis
+        x_in = (tops[:, 0] - rho_stop) / ct
+    turn = G.rot_z(-w.k * math.pi / (2 * w.N))
+    rows = []
+    for ti, top, xi in zip(t, tops, x_in):
+        radial = np.array([w.k * math.cos(ti), math.sin(ti), 0.0])   # azimuth of R_j1(t)
+        row = []
+        for x in (x_out, 0.5 * (x_out + xi), xi):
+            rho, z = top + x * inward
+            row.append(turn @ (rho * radial + np.array([0.0, 0.0, z])))
+        rows.append(_vectors(row))
+    surf = Part.BSplineSurface()
+    surf.approximate(Points=rows, DegMin=1, DegMax=8, Continuity=2, Tolerance=1e-6)
+    return Part.Face(surf)
+
+
+def _face_keys(shape):
+    return {f.hashCode() for f in shape.Faces}
+
+
+def _outer_faces(solids, exclude=()):
+    """Faces bounding the union of ``solids`` (pieces of one general fuse, so common faces
+    are the same face): faces of exactly one solid, not internal, not in ``exclude``."""
     count = Counter()
     faces = {}
-    for s in kept:
+    for s in solids:
         for f in s.Faces:
             if f.Orientation == "Internal":
                 continue
             h = f.hashCode()
             count[h] += 1
             faces[h] = f
-    shell = Part.Shell([faces[h] for h, c in count.items() if c == 1])
-    return Part.Solid(shell)
+    return [faces[h] for h, c in count.items() if c == 1 and h not in exclude]
 
 
-def build_wheel(params: PairParameters, j: int) -> Part.Shape:
-    """Wheel j (1 driving, 2 driven) as one solid in its own curve frame."""
+def _build_wheel_sector(params: PairParameters, j: int) -> Part.Shape:
+    """Wheel from one fundamental sector (body sector + tooth 0) and N − 1 rotated copies.
+
+    One general fuse splits body and ring by the two flanks of tooth 0 and the sector
+    boundaries S, Rot·S; the sector's faces minus those on S are rotated N times and sewn
+    (copies meet on exactly rotated geometry).  No boolean per tooth."""
     w = params.wheel(j)
     body, ring = _blank(params, j)
     f1, f2 = _cutting_flanks(params, j)
-    tools = []
+    s0 = _sector_surface(params, j)
+    s1 = _rotated(s0, G.tooth_rotation(w, 1))
+    result, pieces = body.generalFuse([ring, s0, s1, f1, f2])
+    body_pieces, ring_pieces = pieces[0], pieces[1]
+    on_s = {f.hashCode() for f in pieces[2] + pieces[3]}
+    if len(body_pieces) != 2 or len(ring_pieces) != 4:
+        raise RuntimeError(f"wheel {j}: sector split gave {len(body_pieces)} body and "
+                           f"{len(ring_pieces)} ring pieces (expected 2 and 4)")
+    # the tooth is the ring piece without a face on S; the body sector shares its root
+    tooth = [r for r in ring_pieces if not (_face_keys(r) & on_s)]
+    if len(tooth) != 1:
+        raise RuntimeError(f"wheel {j}: tooth piece not found")
+    tooth = tooth[0]
+    sector = [b for b in body_pieces if _face_keys(b) & _face_keys(tooth)]
+    if len(sector) != 1:
+        raise RuntimeError(f"wheel {j}: body sector not found")
+    faces = _outer_faces([sector[0], tooth], exclude=on_s)
+    copies = []
+    for k in range(w.N):
+        m = matrix3(G.tooth_rotation(w, k))
+        for f in faces:
+            c = f.copy()
+            c.transformShape(m)
+            copies.append(c)
+    sewn = Part.Compound(copies)
+    sewn.sewShape()
+    shells = sewn.Shells
+    if len(shells) != 1 or not shells[0].isClosed():
+        raise RuntimeError(f"wheel {j}: sewing the sectors gave {len(shells)} shells")
+    return Part.Solid(shells[0])
+
+
+def _build_wheel_split(params: PairParameters, j: int) -> Part.Shape:
+    """Wheel by splitting the whole ring by all 2N flanks (slow; used for N = 1 and as the
+    fallback)."""
+    w = params.wheel(j)
+    body, ring = _blank(params, j)
+    f1, f2 = _cutting_flanks(params, j)
+    tools = [ring]
     for k in range(w.N):
         rot = G.tooth_rotation(w, k)
         tools.append(_rotated(f1, rot))
         tools.append(_rotated(f2, rot))
-    result, _ = Part.Compound([body, ring]).generalFuse(tools)
-    pieces = result.Solids
-    body_probe = _body_probe(params, j)
-    kept = []
-    for piece in pieces:
-        if piece.isInside(body_probe, 1e-9, True):
-            kept.append(piece)
-            continue
+    result, pieces = body.generalFuse(tools)
+    kept = list(pieces[0])
+    for piece in pieces[1]:
         box = piece.BoundBox
         for k in range(w.N):
             q = tooth_probe(params, j, k)
@@ -261,9 +347,27 @@ def build_wheel(params: PairParameters, j: int) -> Part.Shape:
                 break
     if len(kept) != w.N + 1:
         raise RuntimeError(f"wheel {j}: found {len(kept) - 1} teeth, expected {w.N}")
-    solid = _assemble(kept)
-    if not solid.isValid():
-        solid.fix(1e-7, 1e-7, 1e-7)
+    return Part.Solid(Part.Shell(_outer_faces(kept)))
+
+
+def _good(solid):
+    return (solid is not None and not solid.isNull() and solid.isValid()
+            and len(solid.Solids) == 1 and solid.Volume > 0)
+
+
+def build_wheel(params: PairParameters, j: int) -> Part.Shape:
+    """Wheel j (1 driving, 2 driven) as one closed solid in its own curve frame."""
+    w = params.wheel(j)
+    solid = None
+    if w.N >= 2:
+        try:
+            solid = _build_wheel_sector(params, j)
+        except (RuntimeError, Part.OCCError):
+            solid = None
+    if not _good(solid):
+        solid = _build_wheel_split(params, j)
+    if not _good(solid):
+        raise RuntimeError(f"wheel {j}: could not build a valid solid")
     return solid
 
 
