@@ -27,3 +27,32 @@ def example(name):
 @pytest.fixture(scope="session")
 def user_home():
     return _user_home
+
+
+@pytest.fixture(scope="session")
+def fc():
+    """The FreeCAD module (App only), imported from the system FreeCAD with the isolated user
+    dir above; ``Part`` is imported too."""
+    if FREECAD_LIB not in sys.path:
+        sys.path.append(FREECAD_LIB)
+    import FreeCAD
+    import Part  # noqa: F401  (registers the Part types)
+    return FreeCAD
+
+
+@pytest.fixture
+def new_doc(fc):
+    """Factory for fresh FreeCAD documents, all closed after the test."""
+    docs = []
+
+    def make(name="LineGearTest"):
+        doc = fc.newDocument(name)
+        docs.append(doc.Name)
+        return doc
+
+    yield make
+    for name in docs:
+        try:
+            fc.closeDocument(name)
+        except Exception:
+            pass
