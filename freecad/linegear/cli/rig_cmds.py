@@ -103,6 +103,8 @@ def _progress_printer(stream):
         ratio = "—" if p.ratio is None else f"{p.ratio:.5f}"
         text = (f"{p.elapsed:7.1f} s  samples {p.samples}  rate {p.rate:.1f}/s  "
                 f"ratio {ratio}  bad {p.bad}  missing {p.lost}")
+        if not p.header:
+            text += "  (waiting for the device header $LGH)"
         if tty:
             stream.write("\r" + text.ljust(state["width"]))
             state["width"] = len(text)

@@ -320,7 +320,8 @@ class RigTaskPanel:
                 self._progress = p
                 self._set_status("%.1f s  samples %d  rate %.1f/s  ratio %s  bad %d  missing %d"
                                  % (p.elapsed, p.samples, p.rate, "—" if p.ratio is None
-                                    else "%.5f" % p.ratio, p.bad, p.lost))
+                                    else "%.5f" % p.ratio, p.bad, p.lost)
+                                 + ("" if p.header else "  (waiting for the device header)"))
             elif kind == "done":
                 self._finished(item[1])
             elif kind == "error":

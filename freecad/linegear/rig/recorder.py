@@ -36,6 +36,7 @@ class Progress:
     bad: int                       # malformed + checksum lines
     lost: int                      # sample numbers never received
     final: bool = False
+    header: bool = True            # the device header has arrived
 
 
 @dataclass
@@ -120,7 +121,8 @@ def record(port: str, out: str, baud: int = DEFAULT_BAUD, seconds: Optional[floa
         n = dec.counts["samples"]
         rate = (n - 1) / (now - first_sample_t) if first_sample_t and n > 1 and \
             now > first_sample_t else 0.0
-        progress(Progress(now - t0, n, rate, ratio, dec.bad_lines, dec.counts["lost"], final))
+        progress(Progress(now - t0, n, rate, ratio, dec.bad_lines, dec.counts["lost"], final,
+                          writer.header is not None))
 
     def handle(line: bytes) -> bool:
         """False: the recording must end."""
