@@ -230,6 +230,29 @@ def test_backlash_at_the_reversal_is_left_out(tmp_path):
     assert b.stats["reverse"].max_rel_error > 0.02         # 0.2° × 8 of 54° per interval
 
 
+def test_reverse_slower_than_forward_and_a_standstill(tmp_path):
+    """Forward at 60 rpm, a 2 s standstill with encoder jitter, reverse at 20 rpm: each
+    direction is judged against its own speed; the standstill is left out."""
+    P, i = 0.15, 8.0
+    t = np.arange(0, 30.0 + 1e-9, P)
+    w = 2 * math.pi                                            # 60 rpm
+    phi1 = np.where(t < 12, w * t, w * 12)
+    phi1 = np.where(t >= 14, w * 12 - (w / 3) * (t - 14), phi1)
+    rng = np.random.default_rng(1)
+    c1 = np.floor(phi1 / (2 * math.pi) * 4000).astype(int) + rng.integers(-1, 2, t.size) * \
+        ((t >= 12) & (t < 14))
+    c2 = np.floor(phi1 / i / (2 * math.pi) * 40000).astype(int)
+    h = Header(4000, 40000, 150000, 32)
+    samples = [Sample(k, int(round(tk * 1e6)), int(a) % 2**32, int(b) % 2**32)
+               for k, (tk, a, b) in enumerate(zip(t, c1, c2))]
+    a = instant_ratio(read_recording(write_recording(tmp_path / "s.csv", h, samples)), i)
+    f, r = a.stats["forward"], a.stats["reverse"]
+    assert f.n >= 70 and r.n >= 100, (f, r)                    # 12 s and 16 s of running
+    assert abs(f.rel_error_mean) < 1e-4 and abs(r.rel_error_mean) < 1e-4
+    assert a.excluded["turnaround"] >= 12                      # the 2 s standstill
+    assert not np.any(a.used & (a.t_mid > 12.2) & (a.t_mid < 13.9))
+
+
 def test_gap_in_the_data_is_left_out(tmp_path):
     m = RigModel(8.0, period_ms=10.0, speed_rpm=60.0)
     s = m.samples_for(6.0)

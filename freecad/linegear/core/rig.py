@@ -501,6 +501,7 @@ def read_recording(path) -> Recording:
 # ---------------------------------------------------------------------------------------------
 FORWARD = "forward"
 REVERSE = "reverse"
+STANDSTILL = 0.05     # below 5 % of the typical driving speed an interval is standstill
 
 
 @dataclass
@@ -562,9 +563,10 @@ def instant_ratio(rec: Recording, ratio: float, interval: float = 0.15,
     3. instant ratio per interval r_k = Δφ1_k / Δφ2_k (line-gear-math.md §7, the paper's
        Fig. 10 plots it around i);
     4. direction from the sign of Δφ1 (forward: the driving counter counts up); intervals where
-       the driving shaft turns slower than ``min_speed`` × its typical speed (90th percentile)
-       are the turnaround / standstill and are left out, and so are the first and last
-       ``trim`` intervals of each run in one direction (acceleration, backlash take-up);
+       the driving shaft turns slower than ``min_speed`` × its typical speed in that direction
+       (90th percentile), or slower than 5 % of the typical speed overall, are the turnaround /
+       standstill and are left out, and so are the first and last ``trim`` intervals of each
+       run in one direction (acceleration, backlash take-up);
     5. per direction: mean ratio, its relative error against i, largest instant relative
        error, standard deviation, count.
     """
@@ -614,7 +616,14 @@ def instant_ratio(rec: Recording, ratio: float, interval: float = 0.15,
     if ref <= 0.0:
         raise DesignError("recording", rec.path or "(data)", "a driving shaft that turns",
                           "the driving encoder count does not change")
-    moving = ok & (speed >= min_speed * ref)
+    # each direction against its own typical speed (forward and reverse may run at different
+    # speeds), and never below STANDSTILL × the overall typical speed (encoder jitter at rest)
+    moving = ok & (speed >= STANDSTILL * ref)
+    for sgn in (1, -1):
+        mine = moving & (np.sign(d1) == sgn)
+        if mine.any():
+            ref_dir = float(np.percentile(speed[mine], 90))
+            moving &= ~(mine & (speed < min_speed * ref_dir))
     excluded["turnaround"] = int(np.count_nonzero(ok & ~moving))
     # orientation of the driven encoder (Eq. i = ω1/ω2 > 0 for the pair)
     prod = d1[moving] * d2[moving]
