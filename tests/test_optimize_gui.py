@@ -12,4 +12,4 @@ def test_optimize_panel_run_apply_undo():
     rc, log = run_gui_macro(MACRO, timeout=300, env={"LINEGEAR_ROOT": ROOT})
     assert_clean(rc, log)
     assert "CHECK FAIL" not in log
-    assert log.count("CHECK ok") >= 14, log[-4000:]
+    assert log.count("CHECK ok") >= 15, log[-4000:]

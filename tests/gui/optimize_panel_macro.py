@@ -71,4 +71,12 @@ def main():
     panel.reject()
     gui_wait(100)
     check(not common.dialog_open(), "panel closed")
+    # an invalid pair: the panel says why instead of raising
+    pair.Ratio = 7.3                               # N2 = i·N1 = 14.6 is not an integer
+    bad = common.show_panel(OptimizeTaskPanel(pair))
+    gui_wait(100)
+    check(bad.before is None and "not an integer" in bad.status.text() and not bad.run(),
+          "invalid pair reported in the panel")
+    bad.reject()
+    gui_wait(100)
     return 1 if failures else 0

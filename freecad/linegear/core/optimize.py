@@ -410,8 +410,9 @@ class _Counter:
             return hit
         self.count += 1
         try:
-            q = self.problem.params(x)
-            out = (self.measure(q), None)
+            with np.errstate(all="ignore"):
+                q = self.problem.params(x)
+                out = (self.measure(q), None)
         except DesignError as e:
             out = (PENALTY * (1.0 + self.problem.violation(x)), _why(e))
         except (ValueError, ZeroDivisionError, OverflowError, FloatingPointError) as e:

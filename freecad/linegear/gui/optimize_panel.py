@@ -42,17 +42,21 @@ class OptimizeTaskPanel:
         from matplotlib.figure import Figure
         self.op = op
         self.pair = pair_obj
-        self.before = model.pair_parameters(pair_obj)          # DesignError if invalid
-        raw = model.design_from_properties(pair_obj)
-        self.keep_height = "height" in raw["pair"]
-        self.fixed_height = raw["pair"].get("height")
-        self.range_end = "height" if self.keep_height else "t_end"
-        self.names = ["cone_angle", "m1", "n1", "m2", "t_start", self.range_end]
         self.result = None
         self.error = None
         self.applied = False
         self._thread = None
         self._outcome = None
+        try:
+            self.before = model.pair_parameters(pair_obj)
+        except DesignError as e:                # nothing to optimise: say why, offer Close
+            self._invalid_form(pair_obj, e)
+            return
+        raw = model.design_from_properties(pair_obj)
+        self.keep_height = "height" in raw["pair"]
+        self.fixed_height = raw["pair"].get("height")
+        self.range_end = "height" if self.keep_height else "t_end"
+        self.names = ["cone_angle", "m1", "n1", "m2", "t_start", self.range_end]
 
         self.form = QtWidgets.QWidget()
         self.form.setObjectName("LineGearOptimize")
@@ -162,6 +166,21 @@ class OptimizeTaskPanel:
         self.status.setText("now: max |σ1| = %.6g, max |σ2| = %.6g, contact ratio ε = %.4g"
                             % (s["sigma1_absmax"], s["sigma2_absmax"], s["contact_ratio"]))
 
+    def _invalid_form(self, pair_obj, error):
+        self.before = None
+        self.error = str(error)
+        self._timer = None
+        self.form = QtWidgets.QWidget()
+        self.form.setObjectName("LineGearOptimize")
+        self.form.setWindowTitle("Optimise sliding")
+        layout = QtWidgets.QVBoxLayout(self.form)
+        self.status = QtWidgets.QLabel("⚠ %s cannot be optimised: its design is invalid: %s"
+                                       % (pair_obj.Label, error))
+        self.status.setObjectName("status")
+        self.status.setWordWrap(True)
+        layout.addWidget(self.status)
+        FreeCAD.Console.PrintWarning("LineGear optimise: %s\n" % error)
+
     # -- inputs -----------------------------------------------------------------------------
     def objective_key(self):
         return self.objective.itemData(self.objective.currentIndex())
@@ -183,7 +202,7 @@ class OptimizeTaskPanel:
 
     def run(self):
         """Start the optimiser in a background thread (the core is pure Python/numpy)."""
-        if self.running():
+        if self.before is None or self.running():
             return False
         key = self.objective_key()
         kwargs = dict(free=self.free_names(), objective="max" if key == "target" else key,
@@ -286,6 +305,8 @@ class OptimizeTaskPanel:
 
     # -- task panel protocol ----------------------------------------------------------------
     def getStandardButtons(self):
+        if self.before is None:
+            return int(QtWidgets.QDialogButtonBox.Close)
         return int(QtWidgets.QDialogButtonBox.Ok | QtWidgets.QDialogButtonBox.Cancel)
 
     def accept(self):
@@ -301,6 +322,7 @@ class OptimizeTaskPanel:
         return self._close()
 
     def _close(self):
-        self._timer.stop()
+        if self._timer is not None:
+            self._timer.stop()
         FreeCADGui.Control.closeDialog()
         return True
