@@ -1,0 +1,609 @@
+"""Export a line-gear pair to manufacturing files, with a report (FreeCAD App layer only).
+
+``export_pair(params_or_pair, out_dir)`` writes, for one pair placed in the assembly frame of
+``line-gear-math.md`` §4 (driving axis +Z through the origin, driven axis u2 through O2):
+
+    driving.step  driven.step  assembly.step    STEP (AP214), one solid each / both, named
+    driving.stl   driven.stl                    binary STL, checked watertight
+    driving.brep  driven.brep                   OpenCASCADE BREP
+    pair.FCStd                                  parametric document (LineGearPair object)
+    sliding.csv   sliding.png                   σ1, σ2 against t (Eq. 26)
+    report.json                                 inputs, derived quantities, axes, volumes,
+                                                checks and the file list (REPORT_SCHEMA)
+
+The solids come from the model API (``build_pair_shapes``; the .FCStd from ``make_pair``):
+this module never builds geometry of its own.
+"""
+from __future__ import annotations
+
+import csv
+import datetime
+import hashlib
+import math
+import os
+import time
+from typing import Any, Callable, Dict, Iterable, Optional, Sequence
+
+import numpy as np
+
+import FreeCAD
+import Part
+
+from ..core import sliding as sl
+from ..core.design import load_design
+from ..core.params import DEG, DesignError, PairParameters, derived_quantities, from_design
+
+FORMATS = ("step", "stl", "brep", "fcstd")
+DEFAULT_STL_DEFLECTION = 0.01      # mm, chordal (linear) deflection of the STL facets
+STL_ANGULAR_DEFLECTION = 0.25      # rad, angular deflection between neighbouring facets
+REPORT_SCHEMA_ID = "linegear-export-report"
+REPORT_SCHEMA_VERSION = 1
+WHEELS = (("driving", 1), ("driven", 2))
+
+
+class ExportError(RuntimeError):
+    """The export of a valid design failed (a broken solid, a leaking mesh, an I/O error)."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Model API (written in freecad/linegear/model/ by the model layer): looked up lazily so this
+# module imports even before a document object exists.
+# ---------------------------------------------------------------------------------------------
+def _model():
+    from .. import model
+    return model
+
+
+def build_pair_shapes(params: PairParameters, phi: float = 0.0):
+    return _model().build_pair_shapes(params, phi)
+
+
+def wheel_placement(params: PairParameters, j: int, phi: float = 0.0):
+    return _model().wheel_placement(params, j, phi)
+
+
+def make_pair(doc, design):
+    return _model().make_pair(doc, design)
+
+
+# ---------------------------------------------------------------------------------------------
+def resolve_params(params_or_pair) -> tuple:
+    """(PairParameters, meshing angle φ [rad], source path or None) from a PairParameters, a
+    design dictionary, a design-file path or a LineGearPair document object."""
+    if isinstance(params_or_pair, PairParameters):
+        return params_or_pair, 0.0, None
+    if isinstance(params_or_pair, dict):
+        return from_design(params_or_pair), 0.0, None
+    if isinstance(params_or_pair, (str, os.PathLike)):
+        path = os.fspath(params_or_pair)
+        return load_design(path), 0.0, os.path.abspath(path)
+    obj = params_or_pair
+    model = _model()
+    if model.is_pair(obj):                                   # a LineGearPair document object
+        return model.pair_parameters(obj), model.meshing_angle(obj), None
+    raise DesignError("design", type(params_or_pair).__name__,
+                      "PairParameters, a design dict, a design file or a LineGearPair object",
+                      "cannot export this kind of object")
+
+
+def _vec(v) -> list:
+    return [float(v.x), float(v.y), float(v.z)]
+
+
+def wheel_axis(params: PairParameters, j: int, phi: float = 0.0) -> Dict[str, list]:
+    """The axis of wheel j in the assembly frame: origin and unit direction (the local +z of the
+    wheel's curve frame, from the model's placement)."""
+    pl = wheel_placement(params, j, phi)
+    d = pl.Rotation.multVec(FreeCAD.Vector(0, 0, 1))
+    d.normalize()
+    return {"origin": _vec(pl.Base), "direction": _vec(d)}
+
+
+def _check_solid(shape, label: str):
+    if shape is None or shape.isNull():
+        raise ExportError(f"{label}: the model returned no shape")
+    if len(shape.Solids) != 1:
+        raise ExportError(f"{label}: expected one solid, the shape has {len(shape.Solids)}")
+    if not shape.isValid():
+        raise ExportError(f"{label}: the solid is not valid (BRepCheck failed)")
+    if not shape.Volume > 0:
+        raise ExportError(f"{label}: the solid has volume {shape.Volume:.6g} mm³")
+
+
+def mesh_edge_use(mesh) -> Dict[str, int]:
+    """Count how many facets use each (undirected) mesh edge.  A closed 2-manifold surface
+    (watertight) has every edge used by exactly two facets."""
+    _points, facets = mesh.Topology
+    f = np.asarray(facets, dtype=np.int64).reshape(-1, 3)
+    edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    edges.sort(axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return {"edges": int(len(counts)), "boundary_edges": int(np.sum(counts == 1)),
+            "nonmanifold_edges": int(np.sum(counts > 2))}
+
+
+def stl_checks(mesh, solid_volume: float) -> Dict[str, Any]:
+    """Watertightness checks of a mesh: FreeCAD's own and an independent edge count."""
+    use = mesh_edge_use(mesh)
+    checks = {
+        "facets": int(mesh.CountFacets),
+        "points": int(mesh.CountPoints),
+        "is_solid": bool(mesh.isSolid()),
+        "has_nonmanifolds": bool(mesh.hasNonManifolds()),
+        "components": int(mesh.countComponents()),
+        **use,
+        "volume_mm3": float(mesh.Volume),
+        "volume_rel_error": float(abs(mesh.Volume - solid_volume) / solid_volume),
+    }
+    checks["watertight"] = bool(checks["is_solid"] and not checks["has_nonmanifolds"]
+                                and checks["components"] == 1 and use["boundary_edges"] == 0
+                                and use["nonmanifold_edges"] == 0)
+    return checks
+
+
+def topology_defects(shape) -> Dict[str, int]:
+    """Defects of a solid's boundary that break meshing although ``isValid()`` passes: faces
+    whose wires are not all closed, and edges used by fewer than two faces (dangling)."""
+    open_wire_faces = sum(1 for f in shape.Faces if not all(w.isClosed() for w in f.Wires))
+    dangling = sum(1 for e in shape.Edges if len(shape.ancestorsOfType(e, Part.Face)) < 2)
+    return {"faces_with_open_wires": open_wire_faces, "dangling_edges": dangling}
+
+
+def _file_entry(out_dir: str, name: str, fmt: str, content: str) -> Dict[str, Any]:
+    path = os.path.join(out_dir, name)
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return {"name": name, "format": fmt, "content": content,
+            "bytes": os.path.getsize(path), "sha256": h.hexdigest()}
+
+
+def _write_assembly_step(shapes: Sequence, names: Sequence[str], path: str):
+    """One STEP file with both solids as named parts (FreeCAD's Import module); a plain
+    compound if Import is not available."""
+    try:
+        import Import
+    except ImportError:                                            # pragma: no cover
+        Part.makeCompound(list(shapes)).exportStep(path)
+        return
+    doc = _new_document("LineGearExportAssembly")
+    try:
+        objs = []
+        for shape, name in zip(shapes, names):
+            o = doc.addObject("Part::Feature", name)
+            o.Label = name
+            o.Shape = shape
+            objs.append(o)
+        Import.export(objs, path)
+    finally:
+        FreeCAD.closeDocument(doc.Name)
+
+
+def _new_document(name: str):
+    try:
+        return FreeCAD.newDocument(name, hidden=True)
+    except TypeError:
+        return FreeCAD.newDocument(name)
+
+
+def write_sliding(params: PairParameters, out_dir: str, points: int = 201):
+    """sliding.csv (columns t,sigma1,sigma2, Eq. 26) and sliding.png (the CLI's plot)."""
+    t, s1, s2 = sl.sample(params, points)
+    csv_path = os.path.join(out_dir, "sliding.csv")
+    with open(csv_path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["t", "sigma1", "sigma2"])
+        for row in zip(t, s1, s2):
+            w.writerow([f"{v:.12g}" for v in row])
+    from ..cli.design_cmds import plot_sliding
+    plot_sliding([(params.name, t, s1, s2)], os.path.join(out_dir, "sliding.png"),
+                 title=f"Sliding rates — {params.name}")
+
+
+def build_report(params: PairParameters, phi: float, source: Optional[str]) -> Dict[str, Any]:
+    """The part of report.json that follows from the parameters and the placement alone."""
+    from .. import __version__
+    e = sl.extrema(params)
+    sliding = {s: {"min": e[f"{s}_min"], "min_t": e[f"{s}_min_t"], "max": e[f"{s}_max"],
+                   "max_t": e[f"{s}_max_t"], "absmax": e[f"{s}_absmax"]}
+               for s in ("sigma1", "sigma2")}
+    sliding["rms"] = e["rms"]
+    derived = {k: {"value": v, "unit": u, "description": d}
+               for k, (v, u, d) in derived_quantities(params).items()}
+    from ..core import assembly as asm
+    crossing = asm.axes_crossing(params)
+    report = {
+        "schema": REPORT_SCHEMA_ID,
+        "schema_version": REPORT_SCHEMA_VERSION,
+        "linegear_version": __version__,
+        "freecad_version": ".".join(FreeCAD.Version()[:3]),
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "design": {
+            "name": params.name,
+            "source": source,
+            "inputs": params.to_design(resolved=False),
+            "resolved": params.to_design(resolved=True),
+        },
+        "derived": derived,
+        "contact_ratio": params.contact_ratio,
+        "sliding": sliding,
+        "assembly": {
+            "frame": "driving axis +Z through the origin; driven axis u2 through O2 "
+                     "(line-gear-math.md §4); lengths in mm",
+            "meshing_angle_deg": phi / DEG,
+            "shaft_angle_deg": params.theta0 / DEG,
+            "axes_crossing": None if crossing is None else [float(v) for v in crossing],
+            "center_distance": params.center_distance,
+            "ratio_convention": {
+                "ratio": params.i,
+                "signed_ratio": -params.i,
+                "driving": "turns by +φ about its axis direction (+Z)",
+                "driven": "turns by −φ/i about its axis direction u2",
+                "definition": "signed_ratio = ω1/ω2, each angular velocity measured about its "
+                              "own axis direction; |signed_ratio| = i = N2/N1",
+            },
+        },
+        "wheels": {},
+        "stl": None,
+        "checks": {},
+        "problems": [],
+        "files": [],
+        "timings_s": {},
+    }
+    for name, j in WHEELS:
+        report["wheels"][name] = {"teeth": params.N1 if j == 1 else params.N2,
+                                  "axis": wheel_axis(params, j, phi)}
+    return report
+
+
+def export_pair(params_or_pair, out_dir: str, formats: Iterable[str] = FORMATS,
+                stl_deflection: float = DEFAULT_STL_DEFLECTION,
+                progress: Optional[Callable[[str], None]] = None) -> Dict[str, Any]:
+    """Write the pair's files into ``out_dir`` and return the report (also saved as
+    report.json).  ``params_or_pair``: PairParameters, a design dict, a design-file path or a
+    LineGearPair document object (its MeshingAngle is kept).  ``formats``: any of
+    step, stl, brep, fcstd; ``stl_deflection``: chordal deflection of the STL facets [mm]."""
+    formats = tuple(dict.fromkeys(f.lower() for f in formats))
+    for f in formats:
+        if f not in FORMATS:
+            raise DesignError("formats", f, ", ".join(FORMATS), "unknown export format")
+    if isinstance(stl_deflection, bool) or not isinstance(stl_deflection, (int, float)) \
+            or not math.isfinite(stl_deflection) or not stl_deflection > 0:
+        raise DesignError("stl_deflection", stl_deflection, "> 0 mm",
+                          "the STL chordal deflection must be a positive length")
+    say = progress or (lambda stage: None)
+    timings = {}
+    t_all = time.perf_counter()
+
+    say("parameters")
+    params, phi, source = resolve_params(params_or_pair)
+    os.makedirs(out_dir, exist_ok=True)
+    report = build_report(params, phi, source)
+
+    say("solids")
+    t0 = time.perf_counter()
+    doc = pair = None
+    try:
+        if "fcstd" in formats:
+            # the document's own wheels are the exported solids: built once, identical
+            doc, pair = _pair_document(params, phi)
+            shapes = tuple(w.Shape.copy() for w in _model().wheels(pair))
+        else:
+            shapes = build_pair_shapes(params, phi)
+        timings["solids"] = time.perf_counter() - t0
+        _write_all(params, phi, shapes, doc, pair, out_dir, formats, stl_deflection, report,
+                   timings, say)
+    finally:
+        if doc is not None:
+            FreeCAD.closeDocument(doc.Name)
+    timings["total"] = time.perf_counter() - t_all
+    report["timings_s"] = timings
+    problems = validate_report(report)
+    if problems:                                                    # a bug of ours
+        raise ExportError("report.json does not match its schema: " + "; ".join(problems[:5]))
+    say("report")
+    import json
+    with open(os.path.join(out_dir, "report.json"), "w", encoding="utf-8") as fh:
+        json.dump(report, fh, indent=2, ensure_ascii=False)
+        fh.write("\n")
+    if report["problems"]:
+        raise ExportError(f"{params.name}: " + "; ".join(report["problems"])
+                          + " (all files and report.json were written)")
+    return report
+
+
+def _write_all(params, phi, shapes, doc, pair, out_dir, formats, stl_deflection, report,
+               timings, say):
+    for (name, _j), shape in zip(WHEELS, shapes):
+        _check_solid(shape, f"{params.name}: {name} wheel")
+        bb = shape.BoundBox
+        report["wheels"][name].update({
+            "volume_mm3": float(shape.Volume),
+            "area_mm2": float(shape.Area),
+            "center_of_mass": _vec(shape.Solids[0].CenterOfMass),
+            "bound_box": {"min": [bb.XMin, bb.YMin, bb.ZMin], "max": [bb.XMax, bb.YMax, bb.ZMax]},
+            "faces": len(shape.Faces),
+            "valid": bool(shape.isValid()),
+            "topology": topology_defects(shape),
+        })
+    files = []
+
+    if "step" in formats:
+        say("step")
+        t0 = time.perf_counter()
+        for (name, _j), shape in zip(WHEELS, shapes):
+            shape.exportStep(os.path.join(out_dir, f"{name}.step"))
+            files.append(_file_entry(out_dir, f"{name}.step", "step", f"{name} wheel solid"))
+        _write_assembly_step(shapes, ("DrivingGear", "DrivenGear"),
+                             os.path.join(out_dir, "assembly.step"))
+        files.append(_file_entry(out_dir, "assembly.step", "step",
+                                 "both wheels, named DrivingGear and DrivenGear"))
+        report["checks"]["step_readback"] = step_readback(out_dir, shapes, report["problems"])
+        timings["step"] = time.perf_counter() - t0
+
+    if "stl" in formats:
+        say("stl")
+        import MeshPart
+        t0 = time.perf_counter()
+        report["stl"] = {"binary": True, "linear_deflection_mm": float(stl_deflection),
+                         "angular_deflection_rad": STL_ANGULAR_DEFLECTION, "wheels": {}}
+        for (name, _j), shape in zip(WHEELS, shapes):
+            mesh = MeshPart.meshFromShape(Shape=shape, LinearDeflection=float(stl_deflection),
+                                          AngularDeflection=STL_ANGULAR_DEFLECTION,
+                                          Relative=False)
+            checks = stl_checks(mesh, shape.Volume)
+            mesh.write(os.path.join(out_dir, f"{name}.stl"))     # .stl: binary STL
+            report["stl"]["wheels"][name] = checks
+            if checks["watertight"]:
+                what = f"{name} wheel, binary STL, watertight"
+            else:
+                what = f"{name} wheel, binary STL, NOT watertight"
+                topo = report["wheels"][name]["topology"]
+                report["problems"].append(
+                    f"the {name} STL mesh is not watertight ({checks['boundary_edges']} open "
+                    f"mesh edges, {checks['nonmanifold_edges']} non-manifold, "
+                    f"{checks['components']} components); the {name} solid has "
+                    f"{topo['faces_with_open_wires']} faces with open wires and "
+                    f"{topo['dangling_edges']} edges used by a single face")
+            files.append(_file_entry(out_dir, f"{name}.stl", "stl", what))
+        timings["stl"] = time.perf_counter() - t0
+
+    if "brep" in formats:
+        say("brep")
+        t0 = time.perf_counter()
+        for (name, _j), shape in zip(WHEELS, shapes):
+            shape.exportBrep(os.path.join(out_dir, f"{name}.brep"))
+            files.append(_file_entry(out_dir, f"{name}.brep", "brep", f"{name} wheel solid"))
+        timings["brep"] = time.perf_counter() - t0
+
+    if "fcstd" in formats:
+        say("fcstd")
+        t0 = time.perf_counter()
+        path = os.path.join(out_dir, "pair.FCStd")
+        doc.saveAs(path)
+        report["fcstd"] = {"pair_object": pair.Name,
+                           "objects": [{"name": o.Name, "type": o.TypeId, "label": o.Label}
+                                       for o in doc.Objects]}
+        files.append(_file_entry(out_dir, "pair.FCStd", "fcstd",
+                                 "parametric FreeCAD document with a live LineGearPair"))
+        timings["fcstd"] = time.perf_counter() - t0
+
+    say("sliding")
+    t0 = time.perf_counter()
+    write_sliding(params, out_dir)
+    files.append(_file_entry(out_dir, "sliding.csv", "csv", "t,sigma1,sigma2 (Eq. 26)"))
+    files.append(_file_entry(out_dir, "sliding.png", "png", "σ1, σ2 against t"))
+    timings["sliding"] = time.perf_counter() - t0
+
+    report["files"] = files
+
+
+def step_readback(out_dir: str, shapes, problems: list) -> Dict[str, Any]:
+    """Read the STEP files back: validity, solid count and volume against the exported solid
+    (within 1e-6 relative); a mismatch is added to ``problems``."""
+    out = {}
+    for (name, _j), shape in zip(WHEELS, shapes):
+        r = Part.read(os.path.join(out_dir, f"{name}.step"))
+        out[name] = {"valid": bool(r.isValid()), "solids": len(r.Solids),
+                     "volume_rel_error": float(abs(r.Volume - shape.Volume) / shape.Volume)}
+        if not (out[name]["valid"] and out[name]["solids"] == 1
+                and out[name]["volume_rel_error"] <= 1e-6):
+            problems.append(f"{name}.step does not read back as the exported solid: "
+                            f"{out[name]}")
+    r = Part.read(os.path.join(out_dir, "assembly.step"))
+    total = sum(s.Volume for s in shapes)
+    out["assembly"] = {"valid": bool(r.isValid()), "solids": len(r.Solids),
+                       "volume_rel_error": float(abs(sum(s.Volume for s in r.Solids) - total)
+                                                 / total)}
+    if not (out["assembly"]["valid"] and out["assembly"]["solids"] == 2
+            and out["assembly"]["volume_rel_error"] <= 1e-6):
+        problems.append(f"assembly.step does not read back as both solids: {out['assembly']}")
+    return out
+
+
+def _pair_document(params: PairParameters, phi: float):
+    """(document, LineGearPair): a new document made by the model's make_pair (so it holds
+    the LineGear proxies), at meshing angle φ, recomputed and checked."""
+    doc = _new_document("LineGearExport")
+    try:
+        pair = make_pair(doc, params)
+        pair.MeshingAngle = phi / DEG                # PropertyAngle: degrees
+        doc.recompute()
+        bad = [o.Name for o in doc.Objects if "Invalid" in o.State or "Error" in o.State]
+        if bad:
+            raise ExportError(f"{params.name}: the document does not recompute: "
+                              + ", ".join(bad))
+    except BaseException:
+        FreeCAD.closeDocument(doc.Name)
+        raise
+    return doc, pair
+
+
+# ---------------------------------------------------------------------------------------------
+# report.json schema: a JSON-schema-like dictionary and a small validator (no jsonschema on
+# Debian 12 by default).  Types: object, array, number, integer, string, boolean, null, or a
+# list of those.  Keys: required, properties, additional (schema of other values), items,
+# min_items, max_items, enum, minimum.
+# ---------------------------------------------------------------------------------------------
+_NUM = {"type": "number"}
+_VEC3 = {"type": "array", "items": _NUM, "min_items": 3, "max_items": 3}
+_UNIT_VEC3 = dict(_VEC3, unit=True)
+_AXIS = {"type": "object", "required": ["origin", "direction"],
+         "properties": {"origin": _VEC3, "direction": _UNIT_VEC3}}
+_EXTREMA = {"type": "object", "required": ["min", "min_t", "max", "max_t", "absmax"],
+            "properties": {k: _NUM for k in ("min", "min_t", "max", "max_t", "absmax")}}
+_DESIGN_DICT = {"type": "object", "required": ["name", "pair"],
+                "properties": {"name": {"type": "string"}, "pair": {"type": "object"},
+                               "tooth": {"type": "object"}, "body": {"type": "object"}}}
+_WHEEL = {"type": "object",
+          "required": ["teeth", "axis", "volume_mm3", "area_mm2", "center_of_mass", "bound_box",
+                       "faces", "valid", "topology"],
+          "properties": {"teeth": {"type": "integer", "minimum": 1}, "axis": _AXIS,
+                         "volume_mm3": {"type": "number", "minimum": 0},
+                         "area_mm2": {"type": "number", "minimum": 0},
+                         "center_of_mass": _VEC3,
+                         "bound_box": {"type": "object", "required": ["min", "max"],
+                                       "properties": {"min": _VEC3, "max": _VEC3}},
+                         "faces": {"type": "integer", "minimum": 1},
+                         "valid": {"type": "boolean", "enum": [True]},
+                         "topology": {"type": "object",
+                                      "required": ["faces_with_open_wires", "dangling_edges"],
+                                      "additional": {"type": "integer", "minimum": 0}}}}
+_STL_WHEEL = {"type": "object",
+              "required": ["facets", "points", "is_solid", "has_nonmanifolds", "components",
+                           "edges", "boundary_edges", "nonmanifold_edges", "volume_mm3",
+                           "volume_rel_error", "watertight"],
+              "properties": {"facets": {"type": "integer", "minimum": 4},
+                             "points": {"type": "integer", "minimum": 4},
+                             "is_solid": {"type": "boolean"},
+                             "has_nonmanifolds": {"type": "boolean"},
+                             "components": {"type": "integer"},
+                             "edges": {"type": "integer"},
+                             "boundary_edges": {"type": "integer"},
+                             "nonmanifold_edges": {"type": "integer"},
+                             "volume_mm3": _NUM, "volume_rel_error": _NUM,
+                             "watertight": {"type": "boolean"}}}
+_FILE = {"type": "object", "required": ["name", "format", "content", "bytes", "sha256"],
+         "properties": {"name": {"type": "string"},
+                        "format": {"type": "string",
+                                   "enum": ["step", "stl", "brep", "fcstd", "csv", "png"]},
+                        "content": {"type": "string"},
+                        "bytes": {"type": "integer", "minimum": 1},
+                        "sha256": {"type": "string"}}}
+REPORT_SCHEMA = {
+    "type": "object",
+    "required": ["schema", "schema_version", "linegear_version", "freecad_version",
+                 "created_utc", "design", "derived", "contact_ratio", "sliding", "assembly",
+                 "wheels", "stl", "checks", "problems", "files", "timings_s"],
+    "properties": {
+        "schema": {"type": "string", "enum": [REPORT_SCHEMA_ID]},
+        "schema_version": {"type": "integer", "enum": [REPORT_SCHEMA_VERSION]},
+        "linegear_version": {"type": "string"},
+        "freecad_version": {"type": "string"},
+        "created_utc": {"type": "string"},
+        "design": {"type": "object", "required": ["name", "source", "inputs", "resolved"],
+                   "properties": {"name": {"type": "string"},
+                                  "source": {"type": ["string", "null"]},
+                                  "inputs": _DESIGN_DICT, "resolved": _DESIGN_DICT}},
+        "derived": {"type": "object",
+                    "required": [k for k in ("theta2", "n2", "k1", "k2", "N2", "center_distance",
+                                             "t1s", "t1e", "height", "s1", "e1", "s2", "e2",
+                                             "phi1FR", "phi2FR", "contact_ratio",
+                                             "profile_radius", "depth", "driving_bore",
+                                             "driven_bore", "margin", "thickness")],
+                    "additional": {"type": "object", "required": ["value", "unit", "description"],
+                                   "properties": {"value": {"type": ["number", "null"]},
+                                                  "unit": {"type": "string"},
+                                                  "description": {"type": "string"}}}},
+        "contact_ratio": {"type": "number", "minimum": 0},
+        "sliding": {"type": "object", "required": ["sigma1", "sigma2", "rms"],
+                    "properties": {"sigma1": _EXTREMA, "sigma2": _EXTREMA, "rms": _NUM}},
+        "assembly": {
+            "type": "object",
+            "required": ["frame", "meshing_angle_deg", "shaft_angle_deg", "axes_crossing",
+                         "center_distance", "ratio_convention"],
+            "properties": {
+                "frame": {"type": "string"}, "meshing_angle_deg": _NUM,
+                "shaft_angle_deg": _NUM,
+                "axes_crossing": {"type": ["array", "null"], "items": _NUM,
+                                  "min_items": 3, "max_items": 3},
+                "center_distance": {"type": ["number", "null"]},
+                "ratio_convention": {
+                    "type": "object",
+                    "required": ["ratio", "signed_ratio", "driving", "driven", "definition"],
+                    "properties": {"ratio": _NUM, "signed_ratio": _NUM,
+                                   "driving": {"type": "string"}, "driven": {"type": "string"},
+                                   "definition": {"type": "string"}}}}},
+        "wheels": {"type": "object", "required": ["driving", "driven"],
+                   "properties": {"driving": _WHEEL, "driven": _WHEEL}},
+        "stl": {"type": ["object", "null"],
+                "required": ["binary", "linear_deflection_mm", "angular_deflection_rad",
+                             "wheels"],
+                "properties": {"binary": {"type": "boolean", "enum": [True]},
+                               "linear_deflection_mm": _NUM, "angular_deflection_rad": _NUM,
+                               "wheels": {"type": "object", "required": ["driving", "driven"],
+                                          "properties": {"driving": _STL_WHEEL,
+                                                         "driven": _STL_WHEEL}}}},
+        "fcstd": {"type": "object", "required": ["pair_object", "objects"],
+                  "properties": {"pair_object": {"type": "string"},
+                                 "objects": {"type": "array", "min_items": 1,
+                                             "items": {"type": "object",
+                                                       "required": ["name", "type", "label"]}}}},
+        "checks": {"type": "object"},
+        "problems": {"type": "array", "items": {"type": "string"}},
+        "files": {"type": "array", "items": _FILE, "min_items": 2},
+        "timings_s": {"type": "object", "required": ["total"],
+                      "additional": {"type": "number", "minimum": 0}},
+    },
+}
+
+_PY_TYPES = {
+    "object": lambda v: isinstance(v, dict),
+    "array": lambda v: isinstance(v, list),
+    "number": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)
+    and math.isfinite(v),
+    "integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    "string": lambda v: isinstance(v, str),
+    "boolean": lambda v: isinstance(v, bool),
+    "null": lambda v: v is None,
+}
+
+
+def validate_report(value, schema=None, where: str = "report") -> list:
+    """Problems of ``value`` against ``schema`` (default REPORT_SCHEMA), as readable strings;
+    an empty list when it conforms."""
+    schema = REPORT_SCHEMA if schema is None else schema
+    problems = []
+    types = schema.get("type")
+    if types is not None:
+        types = [types] if isinstance(types, str) else list(types)
+        if not any(_PY_TYPES[t](value) for t in types):
+            return [f"{where}: expected {' or '.join(types)}, got {type(value).__name__} "
+                    f"{value!r:.60}"]
+    if "enum" in schema and value not in schema["enum"]:
+        problems.append(f"{where}: {value!r:.60} not one of {schema['enum']}")
+    if "minimum" in schema and _PY_TYPES["number"](value) and value < schema["minimum"]:
+        problems.append(f"{where}: {value} < minimum {schema['minimum']}")
+    if isinstance(value, dict):
+        for key in schema.get("required", ()):
+            if key not in value:
+                problems.append(f"{where}: missing key {key!r}")
+        props = schema.get("properties", {})
+        for key, v in value.items():
+            sub = props.get(key, schema.get("additional"))
+            if sub is not None:
+                problems += validate_report(v, sub, f"{where}.{key}")
+    if isinstance(value, list):
+        if "min_items" in schema and len(value) < schema["min_items"]:
+            problems.append(f"{where}: {len(value)} items < {schema['min_items']}")
+        if "max_items" in schema and len(value) > schema["max_items"]:
+            problems.append(f"{where}: {len(value)} items > {schema['max_items']}")
+        if "items" in schema:
+            for k, v in enumerate(value):
+                problems += validate_report(v, schema["items"], f"{where}[{k}]")
+        if schema.get("unit") and all(_PY_TYPES["number"](v) for v in value):
+            n = math.sqrt(sum(v * v for v in value))
+            if abs(n - 1.0) > 1e-9:
+                problems.append(f"{where}: not a unit vector (|v| = {n:.12g})")
+    return problems
