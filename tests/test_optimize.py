@@ -267,6 +267,22 @@ def test_t_range_kept_and_bounds_respected():
     assert from_design(r.after.to_design()).m1 == pytest.approx(r.after.m1)
 
 
+def test_bounded_nonzero_optimum_matches_brute_force():
+    """θ0 = 120°, t-range kept, θ1 ∈ [20°, 40°] excludes zero sliding (13.9°): the optimum is a
+    kink of max |σ| on the bound; a fine 2-D grid finds nothing better."""
+    q = design(120.0, 4.0, 2, 4.0, 3.0, 30.0, 22.93, t_end=4.6)
+    r = optimize(q, ["cone_angle", "m1"], bounds={"cone_angle": (20.0, 40.0), "m1": (3.0, 6.0)})
+    m1 = np.linspace(3.0, 6.0, 601)[:, None]
+    t = np.linspace(q.t1s, q.t1e, 161)[None, :]
+    best = math.inf
+    for th in np.linspace(20.0, 40.0, 401):
+        s1, s2 = sigma(q.theta0, q.i, m1, q.n1, th * DEG, q.m2, t)
+        best = min(best, float(np.maximum(np.abs(s1), np.abs(s2)).max(axis=1).min()))
+    assert r.summary_after["absmax"] <= best + 1e-12
+    assert r.values_after["cone_angle"] == pytest.approx(20.0, abs=1e-6)   # on its bound
+    assert 0.07 < r.summary_after["absmax"] < 0.08
+
+
 def test_penalised_regions_do_not_crash():
     """Wide bounds reach designs the core refuses (tooth does not fit, radii negative):
     they are penalised, the result is valid."""
