@@ -20,15 +20,16 @@ def add_parser(sub):
         "and keeps the driving height (when DESIGN gives height) or the t-range fixed.  "
         "Exit 2 with the reason when no such design exists.")
     p.add_argument("design", metavar="DESIGN", help="design file (.toml or .json)")
-    p.add_argument("--free", metavar="NAMES", nargs="+", required=True,
-                   help="free parameters, comma or space separated: " + ", ".join(FREE_NAMES)
-                   + " (cone_angle in degrees)")
+    p.add_argument("--free", metavar="NAMES", action="append", required=True,
+                   help="free parameters, comma separated (or --free repeated): "
+                   + ", ".join(FREE_NAMES) + " (cone_angle in degrees)")
     p.add_argument("--objective", choices=("max", "rms"), default=None,
                    help="max: minimise max |σ| (default); rms: minimise the RMS of σ1, σ2")
     p.add_argument("--target", metavar="S", type=float, default=None,
                    help="reach max |σ| ≤ S with the smallest normalised change from DESIGN")
-    p.add_argument("--bounds", metavar="NAME=LO:HI", nargs="+", action="append", default=[],
-                   help="search box of a free parameter (defaults: see README)")
+    p.add_argument("--bounds", metavar="NAME=LO:HI", action="append", default=[],
+                   help="search box of a free parameter, same units; repeat it or separate "
+                   "with commas (defaults: see README)")
     p.add_argument("--seed", type=int, default=7, help="seed of the global search (default 7)")
     p.add_argument("--out", metavar="FILE", help="write the optimised design (.toml or .json)")
     p.add_argument("--png", metavar="FILE", help="write a before/after plot of σ1 and σ2")
@@ -108,7 +109,7 @@ def run(args) -> int:
     _check_out(args.out, (".toml", ".json"), "--out")
     _check_out(args.png, (".png",), "--png")
     free = normalise_free([s for item in args.free for s in item.replace(",", " ").split()])
-    bounds = parse_bounds([b for group in args.bounds for b in group])
+    bounds = parse_bounds([b for item in args.bounds for b in item.replace(",", " ").split()])
     raw = read_design(args.design)
     p = from_design(raw)
     keep_height = isinstance(raw.get("pair"), dict) and "height" in raw["pair"]
