@@ -10,7 +10,7 @@ import pytest
 
 from freecad.linegear.core.rig import (ACCEPTED, HEADER, Header, Recording, Sample,
                                        StreamDecoder, format_header, format_sample,
-                                       instant_ratio, parse_line)
+                                       instant_ratio, parse_line, unwrap_counter)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FW = os.path.join(ROOT, "firmware")
@@ -70,19 +70,21 @@ def test_firmware_lines_round_trip_through_the_python_parser(protocol_test):
         assert p.sample == s
 
 
-def test_the_sketch_runs_on_the_host_and_streams_the_protocol(tmp_path):
+@pytest.mark.parametrize("x4,bits", [(1, 32), (0, 16)])
+def test_the_sketch_runs_on_the_host_and_streams_the_protocol(tmp_path, x4, bits):
     """The real linegear_rig.ino, compiled against tests/arduino_stub: two quadrature encoders
     turned edge by edge through its interrupt handlers (driving +800 edges per 150 ms sample,
-    driven −1000: ratio (800/4000)/(1000/40000) = 8, the driven encoder counting backwards),
-    micros() passing its 32-bit wrap."""
+    driven −1000 edges: ratio (800/4000)/(1000/40000) = 8 with ×4 decoding, the same with ×2 on
+    channel A only; the driven encoder counts backwards), micros() passing its 32-bit wrap."""
     exe = _build(tmp_path, "sketch_host",
-                 ["-x", "c++", os.path.join(FW, "tests", "sketch_host.cpp"), "-x", "none",
+                 [f"-DDECODE_X4={x4}", f"-DCOUNTER_BITS={bits}",
+                  "-x", "c++", os.path.join(FW, "tests", "sketch_host.cpp"), "-x", "none",
                   os.path.join(SRC, "protocol.cpp")],
                  [SRC, os.path.join(FW, "tests", "arduino_stub")])
     periods = 60
     r = subprocess.run([exe, str(periods), "800", "5", "4"], capture_output=True, timeout=30)
-    n = periods + 1                        # the first sample at start, then one per period
     assert r.returncode == 0, r.stderr
+    n = periods + 1                        # the first sample at start, then one per period
     dec = StreamDecoder()
     samples = []
     for line in r.stdout.split(b"\n")[:-1]:
@@ -90,15 +92,17 @@ def test_the_sketch_runs_on_the_host_and_streams_the_protocol(tmp_path):
         assert ev.kind in (ACCEPTED, HEADER), (line, ev)
         if ev.kind == ACCEPTED:
             samples.append(ev.sample)
-    assert dec.header == Header(4000, 40000, 150000, 32)
+    per_line = 4 if x4 else 2
+    assert dec.header == Header(1000 * per_line, 10000 * per_line, 150000, bits)
     assert dec.counts["headers"] == 1 + (n - 1) // 13          # HEADER_EVERY = 13
     assert [s.seq for s in samples] == list(range(n))
-    c1 = np.array([s.count1 for s in samples])
+    c1 = unwrap_counter([s.count1 for s in samples], bits)
+    c2 = unwrap_counter([s.count2 for s in samples], bits)
     t = np.array([s.t_us for s in samples], dtype=np.int64)
-    c2 = np.array([s.count2 for s in samples])
-    assert np.all(np.diff(c1)[1:] == 800)                     # sample 0 after the first step
-    assert np.all(np.diff(c2)[1:] == -1000) and c2[0] > 2**31   # counting down from 0: wrapped
-    assert np.count_nonzero(np.diff(t) < 0) == 1                # micros() wrapped
+    assert np.all(np.diff(c1)[1:] == 200 * per_line)           # sample 0 after the first step
+    assert np.all(np.diff(c2)[1:] == -250 * per_line)
+    assert samples[0].count2 > 2 ** (bits - 1)                 # counting down from 0: wrapped
+    assert np.count_nonzero(np.diff(t) < 0) == 1               # micros() wrapped
     rec = Recording(dec.header, *(np.array([getattr(s, f) for s in samples], dtype=np.int64)
                                   for f in ("seq", "t_us", "count1", "count2")),
                     np.full(n, np.nan))

@@ -15,9 +15,13 @@
 #define ENC2_B 19                //                         channel B
 #define ENC1_LINES 1000          // encoder lines (pulses per revolution), driving shaft
 #define ENC2_LINES 10000         // encoder lines (pulses per revolution), driven shaft
+#ifndef DECODE_X4
 #define DECODE_X4 1              // 1: interrupts on A and B, 4 counts/line; 0: on A only, 2
+#endif
 #define SAMPLE_PERIOD_US 150000UL  // sample period: 150 ms as in the paper
+#ifndef COUNTER_BITS
 #define COUNTER_BITS 32          // counter width on the line: 32 (or 16)
+#endif
 #define BAUD 115200
 #define HEADER_EVERY 13          // resend the header every N samples (~2 s at 150 ms)
 #define ENC1_INVERT 0            // 1: count the driving encoder the other way
@@ -73,7 +77,7 @@ void IRAM_ATTR isr_encoder2() {
 }
 #endif
 
-static char line[lgrig::LINE_MAX];
+static char line[lgrig::LINE_CAPACITY];
 static uint32_t seq = 0;
 static uint32_t next_sample_us = 0;
 

@@ -16,8 +16,9 @@
 namespace lgrig {
 
 const uint8_t PROTOCOL_VERSION = 1;
-// Longest line: "$LGS," + 4 × 10 digits + 3 commas + "*HH\r\n" = 53 bytes, plus the NUL.
-const size_t LINE_MAX = 64;
+// Buffer size for one line.  Longest line: "$LGS," + 4 × 10 digits + 3 commas + "*HH\r\n" =
+// 53 bytes, plus the NUL.  (Not LINE_MAX: <limits.h> may define that.)
+const size_t LINE_CAPACITY = 64;
 
 // CRC-8/SMBUS of n bytes.  crc8("123456789", 9) == 0xF4.
 uint8_t crc8(const char* data, size_t n);

@@ -26,14 +26,14 @@ static int failed = 0;
   } while (0)
 
 static std::string header(uint32_t a, uint32_t b, uint32_t p, uint8_t bits) {
-  char buf[lgrig::LINE_MAX];
+  char buf[lgrig::LINE_CAPACITY];
   size_t n = lgrig::format_header(buf, sizeof buf, a, b, p, bits);
   CHECK(n == strlen(buf));
   return std::string(buf, n);
 }
 
 static std::string sample(uint32_t s, uint32_t t, uint32_t c1, uint32_t c2) {
-  char buf[lgrig::LINE_MAX];
+  char buf[lgrig::LINE_CAPACITY];
   size_t n = lgrig::format_sample(buf, sizeof buf, s, t, c1, c2);
   CHECK(n == strlen(buf));
   return std::string(buf, n);
@@ -64,9 +64,9 @@ int main(int argc, char** argv) {
   CHECK(sample(4294967295u, 4294967295u, 65535, 0) == "$LGS,4294967295,4294967295,65535,0*6E\r\n");
   CHECK(sample(0, 0, 0, 0) == "$LGS,0,0,0,0*57\r\n");
 
-  // the longest line fits LINE_MAX; a buffer one byte short gives 0 and an empty string
+  // the longest line fits LINE_CAPACITY; a buffer one byte short gives 0 and an empty string
   {
-    char buf[lgrig::LINE_MAX];
+    char buf[lgrig::LINE_CAPACITY];
     size_t n = lgrig::format_sample(buf, sizeof buf, 4294967295u, 4294967295u, 4294967295u,
                                     4294967295u);
     CHECK(n == 53);
