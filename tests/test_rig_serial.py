@@ -259,3 +259,37 @@ def test_cli_record_flushes_as_it_goes_and_ctrl_c_ends_cleanly(tmp_path):
 def test_cli_ports_lists_or_says_none(capsys):
     assert main(["rig", "ports"]) == 0
     assert capsys.readouterr().out.strip()
+
+
+def test_cli_simulate_prints_its_device_and_streams(tmp_path):
+    """`linegear rig simulate` in a subprocess: the printed path is a serial device the
+    recorder reads; --log lists what was sent; it ends by itself after --duration."""
+    log = tmp_path / "sent.log"
+    code = ("import sys; sys.path.insert(0, %r); from freecad.linegear.cli import main; "
+            "sys.exit(main(sys.argv[1:]))" % ROOT)
+    proc = subprocess.Popen([sys.executable, "-c", code, "rig", "simulate", "--ratio", "3.5",
+                             "--period", "5", "--duration", "3", "--corrupt", "0.05",
+                             "--reverse-after", "1", "--header-every", "20",
+                             "--log", str(log)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        first = proc.stdout.readline()
+        assert first.startswith("simulated rig on /dev/"), first
+        device = first.split()[3]
+        out = tmp_path / "rec.csv"
+        res = recorder.record(device, str(out), seconds=1.5)
+        stdout, stderr = proc.communicate(timeout=15)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, stderr
+    assert "ended (duration)" in stdout
+    assert res.status == recorder.TIME_UP and res.samples > 50, res.summary()
+    r = read_recording(out)
+    assert r.header == Header(4000, 40000, 5000, 16)
+    sent = {}
+    for line in log.read_text().splitlines():
+        kind, seq, text = line.split("\t", 2)
+        if kind == "sample":
+            sent[int(seq)] = text
+    assert all(format_sample(s).strip() == sent[s.seq] for s in r.samples())

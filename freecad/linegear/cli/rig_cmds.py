@@ -56,6 +56,8 @@ def add_parser(sub):
                    help="play at the driven shaft [°] (default 0)")
     p.add_argument("--corrupt", type=float, default=0.0, metavar="RATE",
                    help="fraction of corrupted sample lines, [0, 0.5] (default 0)")
+    p.add_argument("--header-every", type=int, default=None, metavar="N",
+                   help="resend the header every N samples (default: every ~2 s)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="seconds to run (default: until Ctrl-C; required with --csv)")
@@ -150,7 +152,11 @@ def run_simulate(args) -> int:
         print(f"linegear rig simulate: {len(samples)} samples ({args.duration:g} s) -> "
               f"{args.csv}")
         return 0
-    sim = PtySimulator(model, corrupt=args.corrupt, seed=args.seed, log=args.log)
+    if args.header_every is not None and args.header_every < 1:
+        raise UsageError(f"--header-every = {args.header_every}: must be ≥ 1 sample "
+                         "(allowed: ≥ 1)")
+    sim = PtySimulator(model, corrupt=args.corrupt, seed=args.seed, log=args.log,
+                       header_every=args.header_every)
     print(f"simulated rig on {sim.device}  (ratio {args.ratio:g}, period {args.period:g} ms, "
           f"{args.speed:g} rpm, {args.bits}-bit counters"
           + (f", reverses every {args.reverse_after:g} s" if args.reverse_after else "")
