@@ -11,7 +11,6 @@ import math
 import os
 import select
 import time
-import tty
 from dataclasses import dataclass
 from typing import List, Optional
 
@@ -193,7 +192,14 @@ class PtySimulator:
         self.counts = {k: 0 for k in ("header", "sample", "checksum", "truncated", "garbage",
                                       "dropped")}
         self._log = open(log, "w", encoding="ascii", errors="backslashreplace") if log else None
-        self.master, self.slave = os.openpty()
+        try:
+            import tty                       # POSIX only (needs termios)
+            openpty = os.openpty
+        except (ImportError, AttributeError):
+            raise DesignError("simulate", "pseudo-terminal", "a POSIX system (Linux, macOS)",
+                              "this system has no pseudo-terminals; write the simulated "
+                              "recording with --csv instead") from None
+        self.master, self.slave = openpty()
         tty.setraw(self.master)
         self.device = os.ttyname(self.slave)
         os.set_blocking(self.master, False)
