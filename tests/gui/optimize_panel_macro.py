@@ -50,7 +50,12 @@ def main():
     gui_wait(200)
     try:
         mw = FreeCADGui.getMainWindow()
-        from PySide2 import QtWidgets
+        from PySide2 import QtCore, QtWidgets
+        docks = [d for d in mw.findChildren(QtWidgets.QDockWidget)
+                 if d.objectName() == "Combo View" and d.isVisible()]
+        if docks:                                 # room for the panel in the screenshot
+            mw.resizeDocks(docks, [620], QtCore.Qt.Horizontal)
+            gui_wait(300)
         shot = QtWidgets.QApplication.primaryScreen().grabWindow(mw.winId())
         shot.save(os.path.join(GUI_OUT, "optimize_panel.png"))
     except Exception as e:                        # a screenshot is a bonus, not a check

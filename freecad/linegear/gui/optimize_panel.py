@@ -21,8 +21,8 @@ POINTS = 301
 OBJECTIVES = (("max", "minimise max |σ| (both wheels)"),
               ("rms", "minimise RMS σ"),
               ("target", "reach max |σ| ≤ S, smallest change"))
-LABELS = {"cone_angle": "θ1 cone angle", "m1": "m1", "n1": "n1", "m2": "m2",
-          "t_start": "t1s start", "t_end": "t1e end", "height": "height"}
+LABELS = {"cone_angle": "θ1", "m1": "m1", "n1": "n1", "m2": "m2",
+          "t_start": "t1s", "t_end": "t1e", "height": "height"}
 
 
 def _canvas_class():
@@ -81,6 +81,8 @@ class OptimizeTaskPanel:
         for row, name in enumerate(self.names, start=1):
             cb = QtWidgets.QCheckBox("%s = %.6g" % (LABELS[name], values[name]))
             cb.setObjectName("free_" + name)
+            cb.setToolTip("free parameter %s (%s); low/high: its search bounds"
+                          % (name, op.UNITS[name]))
             try:
                 lo, hi = op.default_bounds(name, self.before, self.keep_height)
                 can_vary = hi > lo
@@ -89,9 +91,9 @@ class OptimizeTaskPanel:
             spins = []
             for v in (lo, hi):
                 sp = QtWidgets.QDoubleSpinBox()
-                sp.setDecimals(6)
+                sp.setDecimals(4)
                 sp.setRange(-1e6, 1e6)
-                sp.setMaximumWidth(96)
+                sp.setMaximumWidth(84)
                 sp.setValue(v)
                 sp.setEnabled(False)
                 spins.append(sp)
@@ -149,7 +151,7 @@ class OptimizeTaskPanel:
 
         self.figure = Figure(figsize=(6.0, 3.6), dpi=90)
         self.canvas = _canvas_class()(self.figure)
-        self.canvas.setMinimumSize(300, 300)
+        self.canvas.setMinimumSize(240, 300)
         layout.addWidget(self.canvas, 1)
 
         self.table = QtWidgets.QLabel()
