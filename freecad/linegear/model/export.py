@@ -352,8 +352,11 @@ def _write_all(params, phi, shapes, doc, pair, out_dir, formats, stl_deflection,
             mesh = MeshPart.meshFromShape(Shape=shape, LinearDeflection=float(stl_deflection),
                                           AngularDeflection=STL_ANGULAR_DEFLECTION,
                                           Relative=False)
-            checks = stl_checks(mesh, shape.Volume)
-            mesh.write(os.path.join(out_dir, f"{name}.stl"))     # .stl: binary STL
+            path = os.path.join(out_dir, f"{name}.stl")
+            mesh.write(path)                                     # .stl: binary STL
+            # check the file as a slicer reads it: facets joined where their corners coincide
+            import Mesh
+            checks = stl_checks(Mesh.Mesh(path), shape.Volume)
             report["stl"]["wheels"][name] = checks
             if checks["watertight"]:
                 what = f"{name} wheel, binary STL, watertight"
@@ -399,25 +402,37 @@ def _write_all(params, phi, shapes, doc, pair, out_dir, formats, stl_deflection,
     report["files"] = files
 
 
+def step_tolerance_bound(shape) -> float:
+    """|ΔV| a faithful re-read may show: the surface area times the largest edge tolerance
+    of the solid (its faces are only defined to within the tolerance of their edges)."""
+    return float(shape.Area * max([e.Tolerance for e in shape.Edges] or [0.0]))
+
+
 def step_readback(out_dir: str, shapes, problems: list) -> Dict[str, Any]:
-    """Read the STEP files back: validity, solid count and volume against the exported solid
-    (within 1e-6 relative); a mismatch is added to ``problems``."""
+    """Read the STEP files back: validity, solid count and volume against the exported solid.
+    The volume must agree within 1e-6 relative or, failing that, within the solid's own
+    tolerance bound (``step_tolerance_bound``); anything else is added to ``problems``."""
     out = {}
     for (name, _j), shape in zip(WHEELS, shapes):
         r = Part.read(os.path.join(out_dir, f"{name}.step"))
+        dv = abs(r.Volume - shape.Volume)
+        bound = step_tolerance_bound(shape)
         out[name] = {"valid": bool(r.isValid()), "solids": len(r.Solids),
-                     "volume_rel_error": float(abs(r.Volume - shape.Volume) / shape.Volume)}
+                     "volume_rel_error": float(dv / shape.Volume),
+                     "tolerance_bound_mm3": bound,
+                     "max_edge_tolerance_mm": float(max(e.Tolerance for e in shape.Edges))}
         if not (out[name]["valid"] and out[name]["solids"] == 1
-                and out[name]["volume_rel_error"] <= 1e-6):
+                and (dv <= 1e-6 * shape.Volume or dv <= bound)):
             problems.append(f"{name}.step does not read back as the exported solid: "
                             f"{out[name]}")
     r = Part.read(os.path.join(out_dir, "assembly.step"))
     total = sum(s.Volume for s in shapes)
+    dv = abs(sum(s.Volume for s in r.Solids) - total)
+    bound = sum(step_tolerance_bound(s) for s in shapes)
     out["assembly"] = {"valid": bool(r.isValid()), "solids": len(r.Solids),
-                       "volume_rel_error": float(abs(sum(s.Volume for s in r.Solids) - total)
-                                                 / total)}
+                       "volume_rel_error": float(dv / total), "tolerance_bound_mm3": bound}
     if not (out["assembly"]["valid"] and out["assembly"]["solids"] == 2
-            and out["assembly"]["volume_rel_error"] <= 1e-6):
+            and (dv <= 1e-6 * total or dv <= bound)):
         problems.append(f"assembly.step does not read back as both solids: {out['assembly']}")
     return out
 

@@ -46,9 +46,10 @@ ratio from the contacts
     driven contact parameter of the measured contact point advances against φ (analytically
     t2 = t/i, so i_contact = i).  Available whether or not the flanks block.
 drive test
-    Once per run the driven wheel is turned by ±MAX_TURN at the first position and the boolean
-    common is measured again: zero volume in both senses means the solids cannot push each
-    other (no positive drive) within that angle.
+    Once per run the driven wheel is turned by ± a quarter of its angular pitch, π/(2·N2), at
+    the first position and the boolean common is measured again: zero volume in both senses
+    means the solids cannot push each other (no positive drive): a driven tooth moved that far
+    would have to run into a driving tooth if the teeth interlocked.
 """
 from __future__ import annotations
 
@@ -309,10 +310,12 @@ class MeshChecker:
         return out
 
     def drive_test(self, phi: float) -> Dict[str, Any]:
-        """Common volume with the driven wheel turned by ±MAX_TURN at φ."""
-        return {"phi": float(phi), "turn": MAX_TURN,
-                "volume_ahead": float(self.common_volume(phi, -MAX_TURN).Volume),
-                "volume_behind": float(self.common_volume(phi, +MAX_TURN).Volume)}
+        """Common volume with the driven wheel turned by ± a quarter of its angular pitch
+        (π/(2·N2)) at φ: teeth that can push each other must collide there."""
+        turn = math.pi / (2 * self.params.N2)
+        return {"phi": float(phi), "turn": turn,
+                "volume_ahead": float(self.common_volume(phi, -turn).Volume),
+                "volume_behind": float(self.common_volume(phi, +turn).Volume)}
 
 
 def mesh_check(params: PairParameters, steps: int = 12, phi0: Optional[float] = None,
