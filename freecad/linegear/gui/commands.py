@@ -1,0 +1,189 @@
+"""The LineGear commands (toolbar and menu).  Each one imports what it needs when it runs, so
+the workbench loads without matplotlib, scipy or pyserial; a command whose module is missing says
+which one and how to install it.
+
+IsActive: New pair needs a document; Edit pair exactly one target pair; Sliding-rate plot,
+Animate and Export at least one (the selected pairs, or the document's pairs when nothing is
+selected); Rig experiment needs nothing.  None of them is active while a task dialog is open."""
+import FreeCAD
+import FreeCADGui
+
+from . import common, icon
+
+# command name -> the optional modules it needs
+NEEDS = {
+    "LineGear_SlidingPlot": ("matplotlib",),
+    "LineGear_Optimize": ("scipy",),
+    "LineGear_Rig": ("serial",),
+}
+
+
+class _Command:
+    name = ""
+    icon_name = ""
+    menu = ""
+    tooltip = ""
+    accel = ""
+
+    def GetResources(self):
+        res = {"Pixmap": icon(self.icon_name), "MenuText": self.menu, "ToolTip": self.tooltip}
+        if self.accel:
+            res["Accel"] = self.accel
+        return res
+
+    def _ready(self):
+        needs = NEEDS.get(self.name, ())
+        return common.require(self.menu.replace("…", "").replace("&", ""), needs)
+
+
+class NewPair(_Command):
+    name = "LineGear_NewPair"
+    icon_name = "LineGear_NewPair"
+    menu = "&New line-gear pair…"
+    tooltip = ("Create a coplanar-axes line-gear pair: choose a preset (the paper's Table 1 "
+               "pairs No. 1–3, parallel or intersecting axes) and edit its parameters")
+
+    def IsActive(self):
+        return FreeCAD.ActiveDocument is not None and not common.dialog_open()
+
+    def Activated(self):
+        open_editor(None)
+
+
+class EditPair(_Command):
+    name = "LineGear_EditPair"
+    icon_name = "LineGear_EditPair"
+    menu = "&Edit line-gear pair…"
+    tooltip = "Edit the parameters of the selected line-gear pair (also: double-click it)"
+
+    def IsActive(self):
+        return len(common.target_pairs()) == 1 and not common.dialog_open()
+
+    def Activated(self):
+        pairs = common.target_pairs()
+        if len(pairs) == 1:
+            open_editor(pairs[0])
+
+
+class SlidingPlot(_Command):
+    name = "LineGear_SlidingPlot"
+    icon_name = "LineGear_SlidingPlot"
+    menu = "&Sliding-rate plot…"
+    tooltip = ("Plot the sliding rates σ1 and σ2 against t for the selected pairs (several "
+               "pairs are overlaid, like the paper's Fig. 7); save PNG or CSV")
+
+    def IsActive(self):
+        return bool(common.target_pairs()) and not common.dialog_open()
+
+    def Activated(self):
+        if self._ready():
+            open_sliding_plot(common.target_pairs())
+
+
+class Animate(_Command):
+    name = "LineGear_Animate"
+    icon_name = "LineGear_Animate"
+    menu = "&Animate meshing…"
+    tooltip = ("Turn the pair through its meshing cycle (forward, reverse, speed, stop) by "
+               "driving its MeshingAngle; the solids are not rebuilt")
+
+    def IsActive(self):
+        return bool(common.target_pairs()) and not common.dialog_open()
+
+    def Activated(self):
+        from .animate_panel import AnimatePanel
+        common.show_panel(AnimatePanel(common.target_pairs()))
+
+
+class Export(_Command):
+    name = "LineGear_Export"
+    icon_name = "LineGear_Export"
+    menu = "E&xport pair…"
+    tooltip = "Export the selected pairs as STEP, STL or BREP (the batch exporter's files)"
+
+    def IsActive(self):
+        return bool(common.target_pairs()) and not common.dialog_open()
+
+    def Activated(self):
+        from .export_panel import ExportPanel
+        common.show_panel(ExportPanel(common.target_pairs()))
+
+
+class Rig(_Command):
+    name = "LineGear_Rig"
+    icon_name = "LineGear_Rig"
+    menu = "&Rig experiment…"
+    tooltip = ("Run the transmission-ratio experiment on the test rig over a serial port "
+               "(needs pyserial); uses the selected pair's ratio")
+
+    def IsActive(self):
+        return not common.dialog_open()
+
+    def Activated(self):
+        if not self._ready():
+            return
+        pairs = common.target_pairs() if FreeCAD.ActiveDocument is not None else []
+        ratio = float(pairs[0].Ratio) if len(pairs) == 1 else None
+        from .rig_panel import RigTaskPanel
+        common.show_panel(RigTaskPanel(ratio=ratio))
+
+
+class Optimize(_Command):
+    name = "LineGear_Optimize"
+    icon_name = "LineGear_Optimize"
+    menu = "&Optimise sliding…"
+    tooltip = ("Search the driving curve's parameters for the smallest sliding rates of the "
+               "selected pair (needs scipy)")
+
+    def IsActive(self):
+        return len(common.target_pairs()) == 1 and not common.dialog_open()
+
+    def Activated(self):
+        pairs = common.target_pairs()
+        if len(pairs) == 1:
+            open_optimizer(pairs[0])
+
+
+# -- shared openers (commands, panel buttons, view provider) -----------------------------------
+def open_editor(pair_obj, preset_key=None):
+    from .pair_editor import PairEditorPanel
+    if pair_obj is not None:
+        gdoc = FreeCADGui.getDocument(pair_obj.Document.Name)
+        if gdoc is not None and getattr(pair_obj, "ViewObject", None) is not None \
+                and getattr(pair_obj.ViewObject, "Proxy", None) is not None:
+            gdoc.setEdit(pair_obj, 0)            # the view provider opens the editor
+            return common.current_panel
+    return common.show_panel(PairEditorPanel(pair_obj, preset_key=preset_key))
+
+
+def open_sliding_plot(pairs):
+    if not common.require("Sliding-rate plot", NEEDS["LineGear_SlidingPlot"]):
+        return None
+    from .sliding_panel import SlidingPlotPanel
+    return common.show_panel(SlidingPlotPanel(pairs))
+
+
+def open_optimizer(pair_obj):
+    if not common.require("Optimise sliding", NEEDS["LineGear_Optimize"]):
+        return None
+    from .optimize_panel import OptimizeTaskPanel
+    return common.show_panel(OptimizeTaskPanel(pair_obj))
+
+
+COMMANDS = (NewPair, EditPair, SlidingPlot, Animate, Export, Rig, Optimize)
+TOOLBAR = ["LineGear_NewPair", "LineGear_EditPair", "Separator", "LineGear_SlidingPlot",
+           "LineGear_Optimize", "LineGear_Animate", "Separator", "LineGear_Export",
+           "LineGear_Rig"]
+
+
+INSTANCES = {}
+
+
+def register():
+    """Add every command to FreeCAD (once)."""
+    known = set(FreeCADGui.listCommands())
+    for cls in COMMANDS:
+        if cls.name not in known:
+            INSTANCES[cls.name] = cls()
+            FreeCADGui.addCommand(cls.name, INSTANCES[cls.name])
+    return [cls.name for cls in COMMANDS]

@@ -1,0 +1,120 @@
+"""Shared GUI helpers: which pairs a command acts on, and reporting a missing dependency."""
+import importlib
+
+import FreeCAD
+import FreeCADGui
+
+PAIR_TYPE = "LineGearPair"
+
+
+def is_pair(obj):
+    proxy = getattr(obj, "Proxy", None)
+    return getattr(proxy, "Type", None) == PAIR_TYPE
+
+
+def owning_pair(obj):
+    """The LineGearPair an object is (or belongs to: a wheel or curve child), else None."""
+    if obj is None:
+        return None
+    if is_pair(obj):
+        return obj
+    parent = getattr(obj, "Pair", None)          # wheels and curves link to their pair
+    if parent is not None and is_pair(parent):
+        return parent
+    return None
+
+
+def document_pairs(doc=None):
+    doc = doc or FreeCAD.ActiveDocument
+    if doc is None:
+        return []
+    return [o for o in doc.Objects if is_pair(o)]
+
+
+def selected_pairs():
+    """The pairs in the selection (children resolve to their pair), in selection order."""
+    out = []
+    for obj in FreeCADGui.Selection.getSelection():
+        pair = owning_pair(obj)
+        if pair is not None and pair not in out:
+            out.append(pair)
+    return out
+
+
+def target_pairs():
+    """What a command acts on: the selected pairs, or every pair of the active document when
+    nothing is selected."""
+    if FreeCAD.ActiveDocument is None:
+        return []
+    sel = selected_pairs()
+    if sel:
+        return sel
+    if FreeCADGui.Selection.getSelection():
+        return []          # something else is selected: do not guess
+    return document_pairs()
+
+
+def dialog_open():
+    return bool(FreeCADGui.Control.activeDialog())
+
+
+def missing_modules(modules):
+    """Names in ``modules`` that cannot be imported (an ImportError is caught, not raised)."""
+    missing = []
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            missing.append(name)
+    return missing
+
+
+# the Debian package and the pip name of each optional module, for the message
+_INSTALL_HINT = {"scipy": ("python3-scipy", "scipy"), "serial": ("python3-serial", "pyserial"),
+                 "matplotlib": ("python3-matplotlib", "matplotlib")}
+
+_open_boxes = []
+
+
+def report_missing(what, missing):
+    """Tell the user that ``what`` needs modules that are not installed: the Report view and a
+    non-blocking message box."""
+    hints = ", ".join("%s (Debian: %s, pip: %s)" % ((m,) + _INSTALL_HINT.get(m, (m, m)))
+                      for m in missing)
+    text = "LineGear: %s needs %s, which is not installed: %s" % (
+        what, " and ".join(missing), hints)
+    FreeCAD.Console.PrintError(text + "\n")
+    try:
+        from PySide2 import QtWidgets
+    except ImportError:                        # pragma: no cover - FreeCAD ≥ 1.0 ships PySide
+        from PySide import QtGui as QtWidgets
+    box = QtWidgets.QMessageBox(QtWidgets.QMessageBox.Warning, "LineGear", text,
+                                QtWidgets.QMessageBox.Ok, FreeCADGui.getMainWindow())
+    box.setObjectName("LineGearMissingDependency")
+    box.setModal(False)
+    box.finished.connect(lambda *_: _open_boxes.remove(box) if box in _open_boxes else None)
+    _open_boxes.append(box)
+    box.show()
+    return text
+
+
+def require(what, modules):
+    """True when every module imports; otherwise report and return False."""
+    missing = missing_modules(modules)
+    if missing:
+        report_missing(what, missing)
+        return False
+    return True
+
+
+current_panel = None          # the LineGear task panel shown last (FreeCAD ≤ 0.21 gives no handle)
+
+
+def show_panel(panel):
+    """Show a task panel, closing whatever dialog is open first."""
+    global current_panel
+    if dialog_open():
+        FreeCADGui.Control.closeDialog()
+    FreeCADGui.Control.showDialog(panel)
+    current_panel = panel
+    return panel

@@ -1,0 +1,148 @@
+"""View provider of the LineGearPair feature: icon, children in the tree, double-click edits.
+
+Stateless, so it saves nothing (both ``__getstate__`` for FreeCAD 0.20 and ``dumps`` for 0.21+
+return None) and is restored from this module on reopening (the add-on lives under Mod/)."""
+import FreeCADGui
+
+from . import icon
+
+
+class ViewProviderLineGearPair:
+    def __init__(self, vobj):
+        vobj.Proxy = self
+
+    def attach(self, vobj):
+        self.Object = vobj.Object      # not saved: __getstate__ returns None
+
+    def getIcon(self):
+        return icon("LineGear_Pair")
+
+    def claimChildren(self):
+        """The wheels and curve features of the pair, shown below it in the tree."""
+        obj = getattr(self, "Object", None)
+        if obj is None:
+            return []
+        from .. import model
+        return list(model.children(obj).values())
+
+    def updateData(self, obj, prop):
+        pass
+
+    def onChanged(self, vobj, prop):
+        pass
+
+    def doubleClicked(self, vobj):
+        gdoc = FreeCADGui.getDocument(vobj.Object.Document.Name)
+        if gdoc.getInEdit() is None and not FreeCADGui.Control.activeDialog():
+            gdoc.setEdit(vobj.Object, 0)
+        return True
+
+    def setupContextMenu(self, vobj, menu):
+        from .qt import QtGui
+        action = menu.addAction(QtGui.QIcon(icon("LineGear_EditPair")), "Edit line-gear pair")
+        action.triggered.connect(lambda: self.doubleClicked(vobj))
+
+    def setEdit(self, vobj, mode=0):
+        if mode != 0:
+            return None                  # other modes (e.g. Transform): FreeCAD's default
+        from .pair_editor import PairEditorPanel
+        from .common import show_panel
+        show_panel(PairEditorPanel(vobj.Object, in_edit=True))
+        return True
+
+    def unsetEdit(self, vobj, mode=0):
+        if mode != 0:
+            return None
+        if FreeCADGui.Control.activeDialog():
+            FreeCADGui.Control.closeDialog()
+        return True
+
+    # no state: FreeCAD 0.20 (__getstate__) and 0.21+ (dumps)
+    def __getstate__(self):
+        return None
+
+    def __setstate__(self, state):
+        return None
+
+    def dumps(self):
+        return None
+
+    def loads(self, state):
+        return None
+
+
+# colours of the children: driving wheel brass, driven wheel steel blue, contact curves red,
+# auxiliary curves green
+STYLE = {"LineGearWheel": {1: (0.86, 0.66, 0.26), 2: (0.50, 0.64, 0.86)},
+         "LineGearCurve": {"R1": (0.80, 0.10, 0.10), "R2": (0.80, 0.10, 0.10),
+                           "R1c": (0.10, 0.55, 0.20), "R2c": (0.10, 0.55, 0.20)}}
+
+
+class ViewProviderLineGearChild:
+    """View provider of a wheel or curve feature.  The model (App only) creates them without
+    one, and a Part::FeaturePython whose view provider has no proxy never gets its display
+    modes in the GUI (it stays invisible): this gives it the standard Part display modes."""
+
+    def __init__(self, vobj):
+        vobj.Proxy = self
+
+    def attach(self, vobj):
+        self.Object = vobj.Object          # not saved: __getstate__ returns None
+
+    def getIcon(self):
+        obj = getattr(self, "Object", None)
+        kind = getattr(getattr(obj, "Proxy", None), "Type", None)
+        return icon("LineGear_Pair") if kind == "LineGearWheel" else ""
+
+    def getDefaultDisplayMode(self):
+        return "Flat Lines"
+
+    def doubleClicked(self, vobj):
+        pair = getattr(vobj.Object, "Pair", None)
+        if pair is not None and getattr(pair.ViewObject, "Proxy", None) is not None:
+            return pair.ViewObject.Proxy.doubleClicked(pair.ViewObject)
+        return False
+
+    def __getstate__(self):
+        return None
+
+    def __setstate__(self, state):
+        return None
+
+    def dumps(self):
+        return None
+
+    def loads(self, state):
+        return None
+
+
+def style_child(child):
+    """Give a wheel or curve feature its view provider, display mode and colour (once)."""
+    vobj = getattr(child, "ViewObject", None)
+    if vobj is None or getattr(vobj, "Proxy", None) is not None:
+        return False
+    ViewProviderLineGearChild(vobj)
+    kind = getattr(getattr(child, "Proxy", None), "Type", None)
+    modes = vobj.listDisplayModes()
+    if not vobj.DisplayMode and "Flat Lines" in modes:
+        vobj.DisplayMode = "Flat Lines"
+    if kind == "LineGearWheel":
+        vobj.ShapeColor = STYLE[kind].get(getattr(child, "Wheel", 1), (0.8, 0.8, 0.8))
+    elif kind == "LineGearCurve":
+        vobj.LineColor = STYLE[kind].get(getattr(child, "Curve", "R1"), (0.8, 0.1, 0.1))
+        vobj.LineWidth = 3.0
+    return True
+
+
+def attach(obj):
+    """Give a pair created without the GUI (or by a script) its view provider, and its
+    children their display mode and colours."""
+    vobj = getattr(obj, "ViewObject", None)
+    if vobj is None:
+        return None
+    if not isinstance(getattr(vobj, "Proxy", None), ViewProviderLineGearPair):
+        ViewProviderLineGearPair(vobj)
+    from .. import model
+    for child in model.children(obj).values():
+        style_child(child)
+    return vobj.Proxy
