@@ -56,3 +56,26 @@ def new_doc(fc):
             fc.closeDocument(name)
         except Exception:
             pass
+
+
+@pytest.fixture(scope="session")
+def exported_examples(tmp_path_factory):
+    """Every example plus one invalid design exported in ONE batch run of the real CLI
+    (``linegear export ... --jobs 2``), as a user runs it.  Shared by the export and
+    mesh-check tests.  Returns out dir, return code, stdout, stderr and summary.json."""
+    import glob
+    import json
+    import subprocess
+    base = tmp_path_factory.mktemp("export")
+    bad = base / "bad_ratio.toml"
+    bad.write_text('name = "bad"\n[pair]\nshaft_angle = 90.0\nratio = 7.3\nteeth = 2\n'
+                   'm1 = 1.5\nn1 = 4.0\nm2 = 12.0\nheight = 16.0\n')
+    designs = sorted(glob.glob(os.path.join(EXAMPLES, "*.toml"))) + [str(bad)]
+    out = base / "out"
+    code = ("import sys; sys.path.insert(0, %r); from freecad.linegear.cli import main; "
+            "sys.exit(main(sys.argv[1:]))" % MOD_LINK)
+    r = subprocess.run(["/usr/bin/python3", "-c", code, "export", *designs, "--out", str(out),
+                        "--jobs", "2"], capture_output=True, text=True, timeout=900)
+    summary = json.loads((out / "summary.json").read_text())
+    return {"out": str(out), "rc": r.returncode, "stdout": r.stdout, "stderr": r.stderr,
+            "summary": summary, "designs": designs}
