@@ -36,7 +36,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_OUT = os.path.join(ROOT, "build", "gui")
-SCREEN = "1600x1000x24"
+SCREEN = "1920x1200x24"
 
 _WRAPPER = textwrap.dedent('''\
     # LineGear GUI test wrapper (written by tests/guiharness.py)
@@ -74,7 +74,7 @@ _WRAPPER = textwrap.dedent('''\
         rc = 1
         try:
             mw = FreeCADGui.getMainWindow()
-            mw.resize(1600, 1000)
+            mw.resize(1720, 1150)
             mw.show()
             gui_wait(50)
             ns = runpy.run_path(_MACRO, run_name="linegear_gui_macro", init_globals={

@@ -62,7 +62,7 @@ def _label_text(spec):
              "driven_bore": "driven bore radius", "margin": "body margin",
              "thickness": "body thickness", "m1": "radius at t = 0",
              "n1": "advance per radian",
-             "allow_low_contact_ratio": "allow contact ratio < 1"}.get(spec.key, "")
+             }.get(spec.key, "")
     text = sym if not words or words == sym else "%s  (%s)" % (sym, words)
     return text + (" [%s]" % unit if unit else "")
 
@@ -143,6 +143,12 @@ class PairEditorPanel:
         head.addRow("Name", self.name_edit)
         top.addLayout(head)
 
+        self.message = QtWidgets.QLabel()
+        self.message.setObjectName("message")
+        self.message.setWordWrap(True)
+        self.message.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        top.addWidget(self.message)
+
         self.end_group = QtWidgets.QButtonGroup(form)
         for title, keys in LAYOUT:
             box = QtWidgets.QGroupBox(title)
@@ -163,12 +169,6 @@ class PairEditorPanel:
                 if field.auto is not None:
                     grid.addWidget(field.auto, row, 2)
             top.addWidget(box)
-
-        self.message = QtWidgets.QLabel()
-        self.message.setObjectName("message")
-        self.message.setWordWrap(True)
-        self.message.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
-        top.addWidget(self.message)
 
         derived = QtWidgets.QGroupBox("Derived quantities")
         dl = QtWidgets.QFormLayout(derived)
@@ -197,7 +197,7 @@ class PairEditorPanel:
     def _make_field(self, spec):
         sk = (spec.section, spec.key)
         if spec.kind == "bool":
-            w = QtWidgets.QCheckBox(_label_text(spec))
+            w = QtWidgets.QCheckBox("allow contact ratio ε < 1 (intermittent)")
             w.setToolTip(spec.doc)
             w.toggled.connect(lambda *_, sk=sk: self._changed(sk))
             return _Field(spec, w)
