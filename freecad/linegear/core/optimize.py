@@ -263,8 +263,10 @@ class Problem:
                                   "bounds only for free parameters: " + ", ".join(self.free),
                                   f"{n} is not free")
         self.variables = []
+        # t1e from h/(n1 cos θ1)?
+        by_height = "height" in self.free or (self.keep_height and "t_end" not in self.free)
         for name in self.free:
-            dom_lo, dom_hi, dom_text = hard_domain(name, p, self.keep_height)
+            dom_lo, dom_hi, dom_text = hard_domain(name, p, by_height)
             if name in bounds:
                 lo, hi = (float(b) for b in bounds[name])
                 rng = f"{lo:g}:{hi:g}"
@@ -281,7 +283,7 @@ class Problem:
                                       "the bounds leave the parameter's valid domain")
                 lo, hi = max(lo, dom_lo), min(hi, dom_hi)       # round-off at the domain ends
             else:
-                lo, hi = default_bounds(name, p, self.keep_height)
+                lo, hi = default_bounds(name, p, by_height)
             if not hi > lo:
                 raise DesignError("free", name, f"a parameter that can vary ({dom_text})",
                                   f"{name} has no room to vary: its domain is [{lo:g}, {hi:g}]"
