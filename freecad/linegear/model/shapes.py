@@ -47,6 +47,7 @@ CURVE_TOLERANCE = 1e-6          # mm, B-spline approximation of the analytic cur
 CURVE_DEGREE = 8
 CURVE_SAMPLES = 161             # analytic points fed to the approximation
 CURVE_NAMES = ("R1", "R2", "R1c", "R2c")   # first/second contact curve, first/second aux curve
+BUILD_COUNT = Counter()         # wheel solids built per wheel index (tests: "only moved")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -141,10 +142,19 @@ def _flank_extension(params: PairParameters, j: int):
     return dt_start, dt_end, delta_root_ext, delta_top_ext
 
 
+FLANK_METHOD = {}               # (j, which) -> "sweep" or "approximation" of the last build
+
+
 def build_flank(params: PairParameters, j: int, which: int, t0=None, t1=None,
-                delta0=None, delta1=None) -> Part.Shape:
-    """Sweep of the arc profile (δ from delta0 to delta1, default root to top) along the
-    contact curve R_jw over [t0, t1], steered by the auxiliary curve R_jwc (§1.2)."""
+                delta0=None, delta1=None, method="sweep") -> Part.Shape:
+    """Flank Σ_jw of tooth 0 over t ∈ [t0, t1], δ ∈ [delta0, delta1] (default: the meshing
+    range, root to top).
+
+    ``method="sweep"`` (the paper's way, §1.2): the arc profile in the normal plane of the
+    contact curve R_jw, swept along R_jw with the auxiliary curve R_jwc as the steering
+    ("X vector") curve.  ``method="approximation"``: a B-spline surface through a grid of the
+    analytic Σ (Eq. 24), used only where OCC cannot build the sweep (the extension of a flank
+    very near a wheel axis)."""
     w = params.wheel(j)
     r, phi = params.r, params.profile_angle
     t0 = w.t_start if t0 is None else t0
@@ -152,6 +162,8 @@ def build_flank(params: PairParameters, j: int, which: int, t0=None, t1=None,
     d_root, d_top = G.flank_delta_range(r, phi, params.depth)
     delta0 = d_root if delta0 is None else delta0
     delta1 = d_top if delta1 is None else delta1
+    if method == "approximation":
+        return _flank_approximation(params, j, which, t0, t1, delta0, delta1)
     cname, aname = ("R1", "R1c") if which == 1 else ("R2", "R2c")
     spine = curve_bspline(params, j, cname, t0, t1)
     # the steering curve must cross every normal plane of the spine: extend it a little
@@ -167,11 +179,31 @@ def build_flank(params: PairParameters, j: int, which: int, t0=None, t1=None,
     return ps.shape()
 
 
+def _flank_approximation(params, j, which, t0, t1, delta0, delta1):
+    w = params.wheel(j)
+    n_t = max(25, int(math.ceil((t1 - t0) / 0.1)) + 1)
+    t = np.linspace(t0, t1, n_t)
+    d = np.linspace(delta0, delta1, 9)
+    grid = G.flank_surface(w, t[:, None], d[None, :], params.r, params.profile_angle, which)
+    surf = Part.BSplineSurface()
+    surf.approximate(Points=[_vectors(row) for row in grid], DegMax=8, Continuity=2,
+                     Tolerance=1e-5)
+    return Part.Shell([Part.Face(surf)])
+
+
 def _cutting_flanks(params: PairParameters, j: int):
     w = params.wheel(j)
     dt0, dt1, d0, d1 = _flank_extension(params, j)
-    return [build_flank(params, j, which, w.t_start - dt0, w.t_end + dt1, d0, d1)
-            for which in (1, 2)]
+    out = []
+    for which in (1, 2):
+        args = (params, j, which, w.t_start - dt0, w.t_end + dt1, d0, d1)
+        try:
+            out.append(build_flank(*args))
+            FLANK_METHOD[(j, which)] = "sweep"
+        except Part.OCCError:
+            out.append(build_flank(*args, method="approximation"))
+            FLANK_METHOD[(j, which)] = "approximation"
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -245,24 +277,30 @@ def _sector_surface(params: PairParameters, j: int) -> Part.Face:
     x_out = -0.5 * params.depth
     rho_stop = 0.5 * params.bore(j)
     x_deep = float(x_of.max()) + pad
-    t = np.linspace(t_lo, t_hi, 41)
+    t = np.linspace(t_lo, t_hi, max(41, int(math.ceil((t_hi - t_lo) / 0.1)) + 1))
     tops = G.profile_point(w, t, 0.0)
-    if (tops[:, 0] - x_deep * ct).min() >= rho_stop or ct < 1e-9:
-        x_in = np.full_like(t, x_deep)
-    else:                                         # stop short of the axis
-        x_in = (tops[:, 0] - rho_stop) / ct
+    x_in = np.full_like(t, x_deep)
+    if ct > 1e-9 and (tops[:, 0] - x_deep * ct).min() < rho_stop:
+        # stop short of the axis: smooth minimum of x_deep and the depth where ρ = ρ_stop;
+        # the smoothing (≤ log 2/β) stays below both the pad and the gap bore − ρ_stop
+        x_axis = (tops[:, 0] - rho_stop) / ct
+        gap = min(pad, (params.bore(j) - rho_stop) / ct) if params.bore(j) > 0 else pad
+        beta = 4.0 * math.log(2.0) / gap
+        lo = np.minimum(x_deep, x_axis)
+        x_in = lo - np.log(np.exp(-beta * (x_deep - lo)) + np.exp(-beta * (x_axis - lo))) / beta
     turn = G.rot_z(-w.k * math.pi / (2 * w.N))
-    rows = []
-    for ti, top, xi in zip(t, tops, x_in):
-        radial = np.array([w.k * math.cos(ti), math.sin(ti), 0.0])   # azimuth of R_j1(t)
-        row = []
-        for x in (x_out, 0.5 * (x_out + xi), xi):
-            rho, z = top + x * inward
-            row.append(turn @ (rho * radial + np.array([0.0, 0.0, z])))
-        rows.append(_vectors(row))
-    surf = Part.BSplineSurface()
-    surf.approximate(Points=rows, DegMin=1, DegMax=8, Continuity=2, Tolerance=1e-6)
-    return Part.Face(surf)
+    radial = np.stack([w.k * np.cos(t), np.sin(t), 0.0 * t], axis=-1)    # azimuth of R_j1(t)
+    edges = []
+    for x in (np.full_like(t, x_out), x_in):
+        rz = tops + x[:, None] * inward
+        pts = (rz[:, :1] * radial + rz[:, 1:] * np.array([0.0, 0.0, 1.0])) @ turn.T
+        c = Part.BSplineCurve()
+        # S need not be accurate (it only has to stay in the spaces): a loose tolerance keeps
+        # its pole count low; both edges use t as parameter, so the rulings lie in half-planes
+        c.approximate(Points=_vectors(pts), Parameters=[float(v) for v in t], DegMax=6,
+                      Tolerance=1e-4)
+        edges.append(c.toShape())
+    return Part.makeRuledSurface(edges[0], edges[1])
 
 
 def _face_keys(shape):
@@ -284,7 +322,7 @@ def _outer_faces(solids, exclude=()):
     return [faces[h] for h, c in count.items() if c == 1 and h not in exclude]
 
 
-def _build_wheel_sector(params: PairParameters, j: int) -> Part.Shape:
+def _build_wheel_sector(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
     """Wheel from one fundamental sector (body sector + tooth 0) and N − 1 rotated copies.
 
     One general fuse splits body and ring by the two flanks of tooth 0 and the sector
@@ -292,6 +330,8 @@ def _build_wheel_sector(params: PairParameters, j: int) -> Part.Shape:
     (copies meet on exactly rotated geometry).  No boolean per tooth."""
     w = params.wheel(j)
     body, ring = _blank(params, j)
+    if seam:            # the blank is symmetric: turning it only moves its seam
+        body, ring = _rotated(body, G.rot_z(seam)), _rotated(ring, G.rot_z(seam))
     f1, f2 = _cutting_flanks(params, j)
     s0 = _sector_surface(params, j)
     s1 = _rotated(s0, G.tooth_rotation(w, 1))
@@ -337,6 +377,9 @@ def _build_wheel_split(params: PairParameters, j: int) -> Part.Shape:
         tools.append(_rotated(f1, rot))
         tools.append(_rotated(f2, rot))
     result, pieces = body.generalFuse(tools)
+    if len(pieces[0]) != 1 or len(pieces[1]) != 2 * w.N:
+        raise RuntimeError(f"wheel {j}: the flanks split the tooth ring into "
+                           f"{len(pieces[1])} pieces instead of {2 * w.N}")
     kept = list(pieces[0])
     for piece in pieces[1]:
         box = piece.BoundBox
@@ -358,17 +401,37 @@ def _good(solid):
 def build_wheel(params: PairParameters, j: int) -> Part.Shape:
     """Wheel j (1 driving, 2 driven) as one closed solid in its own curve frame."""
     w = params.wheel(j)
+    BUILD_COUNT[j] += 1
     solid = None
     if w.N >= 2:
-        try:
-            solid = _build_wheel_sector(params, j)
-        except (RuntimeError, Part.OCCError):
-            solid = None
+        # OCC's general fuse occasionally misses an intersection of a long helicoidal face
+        # with a seam of the revolved blank: then retry with the seam elsewhere
+        for seam in (0.0, 0.37 * 2 * math.pi / w.N):
+            try:
+                solid = _build_wheel_sector(params, j, seam)
+            except (RuntimeError, Part.OCCError):
+                solid = None
+            if _good(solid):
+                break
     if not _good(solid):
         solid = _build_wheel_split(params, j)
+    solid = _without_dangling_edges(solid)
     if not _good(solid):
         raise RuntimeError(f"wheel {j}: could not build a valid solid")
     return solid
+
+
+def _without_dangling_edges(solid):
+    """Remove open wires.  Where a cutting flank's extension below the root leaves the body
+    through an end face, the general fuse leaves its trace on that face as a one-edge open
+    wire: harmless for the B-rep, but a mesher then skips the face."""
+    dangling = [e for f in solid.Faces for w in f.Wires if not w.isClosed() for e in w.Edges]
+    if not dangling:
+        return solid
+    cleaned = solid.removeShape(dangling)
+    if cleaned.ShapeType != "Solid":
+        cleaned = cleaned.Solids[0] if len(cleaned.Solids) == 1 else solid
+    return cleaned
 
 
 # ---------------------------------------------------------------------------------------------
