@@ -170,6 +170,8 @@ def assert_clean(rc, log_text):
         problems.append("a Traceback in FreeCAD's log")
     if "Exception while processing file" in log_text:
         problems.append("an exception while FreeCAD processed a file")
+    if "Segmentation fault" in log_text or "Program received signal" in log_text:
+        problems.append("FreeCAD crashed (signal; see the stack in the log)")
     assert not problems, "GUI run failed (%s):\n%s" % (", ".join(problems), log_text[-20000:])
 
 

@@ -42,6 +42,7 @@ def test_session_clean(gui_run):
     assert data, "the macro wrote no results:\n" + log[-8000:]
     assert not _failed(data), _failed(data)
     assert_clean(rc, log)
+    assert "already exists" not in log, "the workbench was registered twice"
 
 
 @pytest.mark.parametrize("group", ["workbench", "every command", "toolbar", "menu",
@@ -49,7 +50,7 @@ def test_session_clean(gui_run):
                                    "a parameter changed", "double-click", "both pairs",
                                    "curves follow", "forward", "reverse", "solids not rebuilt",
                                    "angle wraps", "export", "reopened", "rig without",
-                                   "sliding plot without"])
+                                   "Rig experiment", "sliding plot without"])
 def test_checks(gui_run, group):
     _rc, log, data = gui_run
     names = [k for k in data if k.startswith(group)]

@@ -4,7 +4,6 @@ through tests/guiharness.py).  Every check is recorded in GUI_OUT/workbench_resu
 LINEGEAR_SCREENSHOTS (default build/screenshots)."""
 import importlib
 import json
-import math
 import os
 import sys
 import time
@@ -227,6 +226,14 @@ def main():
     got = states(names)
     check("IsActive, one pair's wheel selected", all(got.values()), got)
     check("the wheel resolves to its pair", common.target_pairs() == [p2])
+    FreeCADGui.runCommand("LineGear_Rig")
+    gui_wait(100)
+    rig = common.current_panel
+    check("Rig experiment opens RigTaskPanel", type(rig).__name__ == "RigTaskPanel" and
+          FreeCADGui.Control.activeDialog(), type(rig).__name__)
+    rig.reject()
+    gui_wait(50)
+    FreeCADGui.Selection.addSelection(model.wheels(p2)[0])
     FreeCADGui.Selection.addSelection(p1)
     got = states(names)
     check("IsActive, two pairs selected",

@@ -100,11 +100,18 @@ class AnimatePanel:
         """Turn every pair by direction·speed·dt, wrapped over its meshing cycle."""
         delta = direction * self.speed.value() * 360.0 / 60.0 * dt     # rpm → °/s
         docs = []
-        for obj in self.pairs:
-            cyc = cycle_deg(obj)
-            obj.MeshingAngle = (_angle_deg(obj) + delta) % cyc
+        for obj in list(self.pairs):
+            try:
+                cyc = cycle_deg(obj)
+                obj.MeshingAngle = (_angle_deg(obj) + delta) % cyc
+            except (ReferenceError, RuntimeError, AttributeError, ZeroDivisionError):
+                self.pairs.remove(obj)           # deleted meanwhile (or Teeth = 0): skip it
+                continue
             if obj.Document not in docs:
                 docs.append(obj.Document)
+        if not self.pairs:
+            self.timer.stop()
+            self.direction = 0
         for doc in docs:
             doc.recompute()
         self.steps += 1
@@ -112,9 +119,13 @@ class AnimatePanel:
 
     def _show_status(self):
         state = {1: "forward", -1: "reverse", 0: "stopped"}[self.direction]
-        parts = ["%s: MeshingAngle %.2f° of %.2f° per tooth" % (p.Label, _angle_deg(p),
-                                                                 cycle_deg(p))
-                 for p in self.pairs]
+        parts = []
+        for p in self.pairs:
+            try:
+                parts.append("%s: MeshingAngle %.2f° of %.2f° per tooth" % (
+                    p.Label, _angle_deg(p), cycle_deg(p)))
+            except (ReferenceError, RuntimeError, AttributeError, ZeroDivisionError):
+                pass
         self.status.setText("%s\n%s" % (state, "\n".join(parts)))
 
     # -- task panel protocol ----------------------------------------------------------------

@@ -13,8 +13,8 @@ from . import common, icon
 # command name -> the optional modules it needs
 NEEDS = {
     "LineGear_SlidingPlot": ("matplotlib",),
-    "LineGear_Optimize": ("scipy",),
-    "LineGear_Rig": ("serial",),
+    "LineGear_Optimize": ("scipy", "matplotlib"),
+    "LineGear_Rig": ("serial", "matplotlib"),
 }
 
 
@@ -122,10 +122,9 @@ class Rig(_Command):
     def Activated(self):
         if not self._ready():
             return
-        pairs = common.target_pairs() if FreeCAD.ActiveDocument is not None else []
-        ratio = float(pairs[0].Ratio) if len(pairs) == 1 else None
         from .rig_panel import RigTaskPanel
-        common.show_panel(RigTaskPanel(ratio=ratio))
+        # ratio=None: the panel takes the ratio of the selected (or only) pair itself
+        common.show_panel(RigTaskPanel(ratio=None))
 
 
 class Optimize(_Command):

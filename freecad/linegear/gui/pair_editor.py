@@ -15,7 +15,7 @@ import FreeCADGui
 
 from ..core import presets
 from ..core import sliding
-from ..core.params import DEG, INPUT_BY_KEY, DesignError, derived_quantities, from_design
+from ..core.params import INPUT_BY_KEY, DesignError, derived_quantities, from_design
 from . import icon
 from .qt import QtCore, QtGui, QtWidgets, is_valid
 
