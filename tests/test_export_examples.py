@@ -145,13 +145,17 @@ def test_stl_is_binary_and_watertight(exported_examples, stem):
         assert os.path.getsize(path) == 84 + 50 * n              # binary STL layout
         m = Mesh.Mesh(path)
         assert m.CountFacets == n == rep["stl"]["wheels"][w]["facets"]
-        use = ex.mesh_edge_use(m)                                # independent edge count
+        use = ex.mesh_edge_use(m)                # edge count on FreeCAD's reading
+        f = ex.stl_file_topology(path)           # exact matching of the stored coordinates
         tight = (m.isSolid() and not m.hasNonManifolds() and m.countComponents() == 1
-                 and use["boundary_edges"] == 0 and use["nonmanifold_edges"] == 0)
+                 and use["boundary_edges"] == 0 and use["nonmanifold_edges"] == 0
+                 and f["file_boundary_edges"] == 0 and f["file_nonmanifold_edges"] == 0
+                 and f["file_orientation_consistent"] and f["file_facets"] == n)
         assert tight == rep["stl"]["wheels"][w]["watertight"]
         if tight:
-            assert abs(m.Volume - rep["wheels"][w]["volume_mm3"]) \
-                <= 0.02 * rep["wheels"][w]["volume_mm3"]
+            for vol in (m.Volume, f["file_volume_mm3"]):
+                assert abs(vol - rep["wheels"][w]["volume_mm3"]) \
+                    <= 0.02 * rep["wheels"][w]["volume_mm3"]
         else:
             leaks.append(f"{w}: {use['boundary_edges']} open edges, "
                          f"{m.countComponents()} components")

@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from conftest import FREECAD_LIB, MOD_LINK, example
@@ -208,3 +209,59 @@ def test_load_design_errors_are_reported_before_any_worker(tmp_path):
     assert jobs[0]["error"].startswith("ratio = -8")
     with pytest.raises(Exception):
         load_design(str(bad))
+
+
+def test_export_pair_of_a_document_pair_keeps_its_meshing_angle(tmp_path, stand_in):
+    """The GUI passes its LineGearPair: parameters and MeshingAngle come from the object."""
+    from freecad.linegear import model
+    doc = FreeCAD.newDocument("ExportFromPair")
+    try:
+        pair = model.make_pair(doc, example("table1_no1.toml"), recompute=False, curves=False)
+        pair.MeshingAngle = 30.0
+        rep = ex.export_pair(pair, str(tmp_path), formats=("brep",))
+    finally:
+        FreeCAD.closeDocument(doc.Name)
+    assert rep["design"]["name"] == "Table 1 No. 1" and rep["design"]["source"] is None
+    assert rep["assembly"]["meshing_angle_deg"] == pytest.approx(30.0, abs=1e-12)
+    p = load_design(example("table1_no1.toml"))
+    b = Part.read(str(tmp_path / "driven.brep"))
+    want = ex.wheel_placement(p, 2, 30.0 * 3.141592653589793 / 180.0)
+    assert b.Placement.Base.distanceToPoint(want.Base) <= 1e-12
+    assert b.Placement.Rotation.isSame(want.Rotation, 1e-12) \
+        if hasattr(b.Placement.Rotation, "isSame") else \
+        abs(b.Placement.Rotation.Angle - want.Rotation.Angle) <= 1e-12
+
+
+def test_weld_points_closes_a_crack_and_the_file_check_sees_it(tmp_path):
+    """A box mesh in which one facet uses its own copy of a corner, 5e-8 mm off (a crack in
+    the file), and another copy at exactly the same place written as −0.0: the file check
+    finds the crack, not the −0.0, and welding within 1e-7 mm closes it."""
+    import MeshPart
+    box = Part.makeBox(1, 2, 3)
+    m = MeshPart.meshFromShape(Shape=box, LinearDeflection=0.1)
+    pts, facets = m.Topology
+    pts, facets = list(pts), [list(f) for f in facets]
+    origin = [k for k, q in enumerate(pts) if q.Length == 0.0][0]
+    users = [f for f in facets if origin in f]
+    pts.append(FreeCAD.Vector(5e-8, 0.0, 0.0))
+    users[0][users[0].index(origin)] = len(pts) - 1
+    cracked = Mesh.Mesh((pts, [tuple(f) for f in facets]))
+    cracked.write(str(tmp_path / "cracked.stl"))
+    topo = ex.stl_file_topology(str(tmp_path / "cracked.stl"))
+    assert topo["file_boundary_edges"] == 4        # two edges of the facet, two of its neighbours
+    welded, n = ex.weld_points(cracked)
+    assert n == 1
+    welded.write(str(tmp_path / "welded.stl"))
+    topo = ex.stl_file_topology(str(tmp_path / "welded.stl"))
+    assert topo["file_boundary_edges"] == 0 and topo["file_nonmanifold_edges"] == 0
+    assert topo["file_orientation_consistent"]
+    assert topo["file_volume_mm3"] == pytest.approx(6.0, rel=1e-6)
+    # −0.0 and 0.0 are the same coordinate for the file check
+    raw = bytearray((tmp_path / "welded.stl").read_bytes())
+    v = np.frombuffer(bytes(raw[84:]), dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)),
+                                                       ("a", "<u2")]))
+    k = int(np.argwhere(np.all(v["v"][:, 0] == 0.0, axis=1))[0][0])
+    off = 84 + 50 * k + 12                                   # first corner of that facet
+    raw[off:off + 4] = np.float32(-0.0).tobytes()
+    (tmp_path / "negzero.stl").write_bytes(bytes(raw))
+    assert ex.stl_file_topology(str(tmp_path / "negzero.stl"))["file_boundary_edges"] == 0

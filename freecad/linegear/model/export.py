@@ -110,6 +110,72 @@ def _check_solid(shape, label: str):
         raise ExportError(f"{label}: the solid has volume {shape.Volume:.6g} mm³")
 
 
+WELD_TOLERANCE = 1e-7   # mm: mesh points closer than this are one point (far below float32)
+
+
+def weld_points(mesh, tol: float = WELD_TOLERANCE):
+    """(mesh, merged): the mesh with points closer than ``tol`` merged into one and −0.0
+    written as 0.0, so that facets meeting at a B-rep edge share exactly the same corner
+    coordinates in the STL file; facets that collapse are dropped."""
+    import Mesh
+    from scipy.spatial import cKDTree
+    points, facets = mesh.Topology
+    pts = np.array([[p.x, p.y, p.z] for p in points], dtype=float) + 0.0
+    f = np.asarray(facets, dtype=np.int64).reshape(-1, 3)
+    parent = np.arange(len(pts))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+    pairs = cKDTree(pts).query_pairs(tol, output_type="ndarray")
+    for a, b in pairs:
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    rep = np.array([root(i) for i in range(len(pts))])
+    merged = int(np.sum(rep != np.arange(len(pts))))
+    if not merged:
+        return mesh, 0
+    g = rep[f]
+    keep = (g[:, 0] != g[:, 1]) & (g[:, 1] != g[:, 2]) & (g[:, 0] != g[:, 2])
+    used, inverse = np.unique(g[keep], return_inverse=True)
+    vectors = [FreeCAD.Vector(*q) for q in pts[used]]
+    tris = [tuple(int(i) for i in row) for row in inverse.reshape(-1, 3)]
+    return Mesh.Mesh((vectors, tris)), merged
+
+
+def read_binary_stl(path: str) -> np.ndarray:
+    """Facet corners of a binary STL file, shape (n, 3, 3), float32 as stored."""
+    with open(path, "rb") as fh:
+        data = fh.read()
+    n = int.from_bytes(data[80:84], "little")
+    if len(data) != 84 + 50 * n:
+        raise ExportError(f"{path}: not a binary STL file ({len(data)} bytes for {n} facets)")
+    rec = np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+    return np.frombuffer(data, dtype=rec, count=n, offset=84)["v"]
+
+
+def stl_file_topology(path: str) -> Dict[str, Any]:
+    """Closedness of an STL file as a slicer sees it: corners are the same vertex exactly when
+    their stored coordinates are equal.  Every edge must be used by two facets, once in each
+    direction (consistent orientation); volume by the divergence theorem."""
+    v = read_binary_stl(path).astype(float) + 0.0          # -0.0 and 0.0 are one coordinate
+    uniq, idx = np.unique(v.reshape(-1, 3), axis=0, return_inverse=True)
+    f = idx.reshape(-1, 3)
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    und = np.sort(directed, axis=1)
+    _, counts = np.unique(und, axis=0, return_counts=True)
+    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    vol = float(np.sum(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2]))) / 6.0)
+    return {"file_facets": int(len(f)), "file_vertices": int(len(uniq)),
+            "file_boundary_edges": int(np.sum(counts == 1)),
+            "file_nonmanifold_edges": int(np.sum(counts > 2)),
+            "file_orientation_consistent": bool(np.all(dcounts == 1)),
+            "file_volume_mm3": vol}
+
+
 def mesh_edge_use(mesh) -> Dict[str, int]:
     """Count how many facets use each (undirected) mesh edge.  A closed 2-manifold surface
     (watertight) has every edge used by exactly two facets."""
@@ -352,11 +418,19 @@ def _write_all(params, phi, shapes, doc, pair, out_dir, formats, stl_deflection,
             mesh = MeshPart.meshFromShape(Shape=shape, LinearDeflection=float(stl_deflection),
                                           AngularDeflection=STL_ANGULAR_DEFLECTION,
                                           Relative=False)
+            mesh, welded = weld_points(mesh)
             path = os.path.join(out_dir, f"{name}.stl")
             mesh.write(path)                                     # .stl: binary STL
-            # check the file as a slicer reads it: facets joined where their corners coincide
+            # check the file as it is read back: FreeCAD's mesh checks and our own exact
+            # vertex matching of the stored coordinates
             import Mesh
             checks = stl_checks(Mesh.Mesh(path), shape.Volume)
+            checks["welded_points"] = welded
+            checks.update(stl_file_topology(path))
+            checks["watertight"] = bool(checks["watertight"]
+                                        and checks["file_boundary_edges"] == 0
+                                        and checks["file_nonmanifold_edges"] == 0
+                                        and checks["file_orientation_consistent"])
             report["stl"]["wheels"][name] = checks
             if checks["watertight"]:
                 what = f"{name} wheel, binary STL, watertight"
@@ -488,7 +562,9 @@ _WHEEL = {"type": "object",
 _STL_WHEEL = {"type": "object",
               "required": ["facets", "points", "is_solid", "has_nonmanifolds", "components",
                            "edges", "boundary_edges", "nonmanifold_edges", "volume_mm3",
-                           "volume_rel_error", "watertight"],
+                           "volume_rel_error", "welded_points", "file_facets",
+                           "file_vertices", "file_boundary_edges", "file_nonmanifold_edges",
+                           "file_orientation_consistent", "file_volume_mm3", "watertight"],
               "properties": {"facets": {"type": "integer", "minimum": 4},
                              "points": {"type": "integer", "minimum": 4},
                              "is_solid": {"type": "boolean"},
@@ -498,6 +574,13 @@ _STL_WHEEL = {"type": "object",
                              "boundary_edges": {"type": "integer"},
                              "nonmanifold_edges": {"type": "integer"},
                              "volume_mm3": _NUM, "volume_rel_error": _NUM,
+                             "welded_points": {"type": "integer", "minimum": 0},
+                             "file_facets": {"type": "integer", "minimum": 4},
+                             "file_vertices": {"type": "integer", "minimum": 4},
+                             "file_boundary_edges": {"type": "integer", "minimum": 0},
+                             "file_nonmanifold_edges": {"type": "integer", "minimum": 0},
+                             "file_orientation_consistent": {"type": "boolean"},
+                             "file_volume_mm3": _NUM,
                              "watertight": {"type": "boolean"}}}
 _FILE = {"type": "object", "required": ["name", "format", "content", "bytes", "sha256"],
          "properties": {"name": {"type": "string"},
