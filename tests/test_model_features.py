@@ -66,7 +66,8 @@ def test_properties_follow_the_core_schema(pair):
              "float": "App::PropertyFloat", "int": "App::PropertyInteger",
              "bool": "App::PropertyBool"}
     for spec in INPUTS:
-        assert pair.getTypeIdOfProperty(spec.prop) == kinds[spec.kind], spec.prop
+        want = "App::PropertyDistance" if spec.prop == "CenterDistance" else kinds[spec.kind]
+        assert pair.getTypeIdOfProperty(spec.prop) == want, spec.prop
         assert pair.getGroupOfProperty(spec.prop) == spec.group, spec.prop
     assert pair.getGroupOfProperty("MeshingAngle") == "Meshing"
     p = model.pair_parameters(pair)
@@ -255,14 +256,18 @@ def test_save_and_reopen_in_fresh_process(pair, doc, user_home, tmp_path):
 
 
 def test_pair_section_only_design_builds_with_derived_sizes(new_doc):
-    """A design with only its [pair] section builds; tooth and body sizes are derived."""
+    """A design with only its [pair] section builds; tooth and body sizes are derived.  This
+    one (θ0 = 120°) gives the driven position as a centre distance, which is negative."""
     from freecad.linegear import model
-    design = {"pair": {"shaft_angle": 0.0, "ratio": 2.0, "teeth": 3, "m1": 8.0, "n1": 3.0,
-                       "m2": 16.0, "height": 12.0}}
+    a = 4.0 + 22.93 / math.cos(math.radians(120.0))          # a = m1 + m2/cos θ0 (Eq. 10)
+    design = {"pair": {"shaft_angle": 120.0, "ratio": 4.0, "teeth": 2, "m1": 4.0, "n1": 3.0,
+                       "cone_angle": 30.0, "center_distance": a, "height": 12.0}}
     doc = new_doc()
     pair = model.make_pair(doc, design)
     p = model.pair_parameters(pair)
     assert p.profile_radius is None and p.depth_input is None
+    assert pair.PositionBy == "CenterDistance" and pair.CenterDistance.Value == pytest.approx(a)
+    assert p.m2 == pytest.approx(22.93) and pair.M2.Value == pytest.approx(22.93)
     for w in model.wheels(pair):
         assert w.Shape.isValid() and w.Shape.Volume > 0 and "Invalid" not in w.State
     assert pair.AutoDepth and pair.Depth.Value == pytest.approx(p.depth)

@@ -39,6 +39,8 @@ _KIND_PROPERTY = {
     "bool": "App::PropertyBool",
 }
 SPEC_BY_PROP = {s.prop: s for s in INPUTS}
+# lengths that may be negative: a = m1 + m2/cos θ0 < 0 for θ0 > 90°
+SIGNED_LENGTHS = ("CenterDistance",)
 
 # Optional inputs whose default is derived from the geometry: an "Auto<Prop>" switch; while it
 # is true the value property only shows the derived value.
@@ -224,7 +226,9 @@ def add_pair_properties(obj):
     obj.addProperty("App::PropertyString", "DesignName", "Pair", "name of the design")
     for spec in INPUTS:
         doc = f"{spec.symbol}: {spec.doc}" if spec.symbol else spec.doc
-        obj.addProperty(_KIND_PROPERTY[spec.kind], spec.prop, spec.group, doc)
+        ptype = "App::PropertyDistance" if spec.prop in SIGNED_LENGTHS else \
+            _KIND_PROPERTY[spec.kind]
+        obj.addProperty(ptype, spec.prop, spec.group, doc)
         if spec.prop in AUTO_PROPS:
             obj.addProperty("App::PropertyBool", "Auto" + spec.prop, spec.group,
                             f"derive {spec.prop} from the geometry (the value then only shows "
@@ -384,7 +388,7 @@ def set_parameters(obj, design):
     else:
         obj.PositionBy = "M2"
         if p.center_distance is not None:
-            obj.CenterDistance = max(0.0, p.center_distance)
+            obj.CenterDistance = p.center_distance
     obj.ProfileAngle = p.profile_angle / DEG
     obj.touch()
     return p

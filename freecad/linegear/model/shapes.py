@@ -350,13 +350,15 @@ def _build_wheel_sector(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
     if len(sector) != 1:
         raise RuntimeError(f"wheel {j}: body sector not found")
     faces = _outer_faces([sector[0], tooth], exclude=on_s)
+    # copy the sector as one compound, so that its own edges stay shared in every copy and
+    # the sewing only has to join the copies along S
+    unit = Part.Compound(faces)
     copies = []
     for k in range(w.N):
-        m = matrix3(G.tooth_rotation(w, k))
-        for f in faces:
-            c = f.copy()
-            c.transformShape(m)
-            copies.append(c)
+        c = unit.copy()
+        if k:
+            c.transformShape(matrix3(G.tooth_rotation(w, k)))
+        copies.append(c)
     sewn = Part.Compound(copies)
     sewn.sewShape()
     shells = sewn.Shells
@@ -394,8 +396,8 @@ def _build_wheel_split(params: PairParameters, j: int) -> Part.Shape:
 
 
 def _good(solid):
-    return (solid is not None and not solid.isNull() and solid.isValid()
-            and len(solid.Solids) == 1 and solid.Volume > 0)
+    return (solid is not None and not solid.isNull() and solid.ShapeType == "Solid"
+            and solid.isValid())
 
 
 def build_wheel(params: PairParameters, j: int) -> Part.Shape:
@@ -408,14 +410,12 @@ def build_wheel(params: PairParameters, j: int) -> Part.Shape:
         # with a seam of the revolved blank: then retry with the seam elsewhere
         for seam in (0.0, 0.37 * 2 * math.pi / w.N):
             try:
-                solid = _build_wheel_sector(params, j, seam)
+                solid = _without_dangling_edges(_build_wheel_sector(params, j, seam))
             except (RuntimeError, Part.OCCError):
                 solid = None
             if _good(solid):
-                break
-    if not _good(solid):
-        solid = _build_wheel_split(params, j)
-    solid = _without_dangling_edges(solid)
+                return solid
+    solid = _without_dangling_edges(_build_wheel_split(params, j))
     if not _good(solid):
         raise RuntimeError(f"wheel {j}: could not build a valid solid")
     return solid
