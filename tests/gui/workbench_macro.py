@@ -459,9 +459,9 @@ def main():
         check("closing restores the start angle", abs(float(p2.MeshingAngle.Value) - a0) < 1e-12)
     FreeCADGui.Selection.clearSelection()
 
-    # -- 9. export ---------------------------------------------------------------------------
+    # -- 9. export (pair No. 3: back to its preset after the Cancel above) ---------------------------------------------------------------------------
     from freecad.linegear.gui.export_panel import ExportPanel
-    FreeCADGui.Selection.addSelection(p2)
+    FreeCADGui.Selection.addSelection(p3)
     FreeCADGui.runCommand("LineGear_Export")
     gui_wait(100)
     panel = common.current_panel
@@ -479,34 +479,51 @@ def main():
             n in names_out and os.path.getsize(os.path.join(out, n)) > 1000 for n in want),
             "%s in %.1f s%s" % (names_out, time.monotonic() - t,
                                 "" if panel.error is None else "; " + str(panel.error)))
+        import Mesh
         import Part
         back = Part.read(os.path.join(out, "driving.step"))
-        v = model.wheels(p2)[0].Shape.Volume
+        v = model.wheels(p3)[0].Shape.Volume
         check("exported STEP solid matches the wheel", abs(back.Volume - v) < 1e-3 * v,
               "%.4f vs %.4f mm³" % (back.Volume, v))
-        # STL: the exporter refuses meshes that are not watertight; the panel must report
-        # that as a message (no traceback) or write the files
+        check("export keeps the user's document active", FreeCAD.ActiveDocument is doc,
+              FreeCAD.ActiveDocument and FreeCAD.ActiveDocument.Name)
+        # STL: the exporter refuses a mesh that is not watertight (its own check); the panel
+        # either has the closed meshes or shows the exporter's message and stays open
         gui_wait(100)
         FreeCADGui.Selection.clearSelection()
-        FreeCADGui.Selection.addSelection(p2)
+        FreeCADGui.Selection.addSelection(p3)
+        FreeCADGui.runCommand("LineGear_Export")
+        gui_wait(100)
+        panel = common.current_panel
+        out_stl = os.path.join(OUT, "export_stl")
+        panel.folder.setText(out_stl)
+        for fmt in ("step", "stl", "brep"):
+            panel.format_boxes[fmt].setChecked(fmt == "stl")
+        ok = panel.accept()
+        if ok:
+            mesh = Mesh.Mesh(os.path.join(out_stl, "driving.stl"))
+            check("export STL: closed mesh matching the wheel", mesh.isSolid() and
+                  abs(mesh.Volume - v) < 2e-2 * v, "%.4f vs %.4f mm³" % (mesh.Volume, v))
+        else:
+            check("export STL refused by the exporter: its message in the panel",
+                  panel.error is not None and "export failed" in panel.result.text() and
+                  FreeCADGui.Control.activeDialog(), panel.result.text()[:300])
+            close_dialog()
+        # an export that fails is a message in the panel, not a traceback
+        gui_wait(100)
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelection(p3)
         old = panel
         FreeCADGui.runCommand("LineGear_Export")
         gui_wait(100)
         panel = common.current_panel
         check("export command opens a new panel", panel is not old and
               isinstance(panel, ExportPanel), "dialog open: %s" % FreeCADGui.Control.activeDialog())
-        panel.folder.setText(os.path.join(OUT, "export_stl"))
-        for fmt in ("step", "stl", "brep"):
-            panel.format_boxes[fmt].setChecked(fmt == "stl")
+        panel.folder.setText(os.path.join(out, "report.json", "not-a-folder"))
         ok = panel.accept()
-        if ok:
-            check("export STL", all(os.path.getsize(p) > 1000 for p in panel.written
-                                    if p.endswith(".stl")), panel.written)
-        else:
-            check("export failure shown in the panel", panel.error is not None and
-                  str(panel.error)[:40] in panel.result.text() and
-                  FreeCADGui.Control.activeDialog(), panel.result.text()[:200])
-            gui_log("STL export refused by the exporter: %s" % panel.error)
+        check("export failure shown in the panel", not ok and panel.error is not None and
+              "export failed" in panel.result.text() and FreeCADGui.Control.activeDialog(),
+              panel.result.text()[:200])
     close_dialog()
     FreeCADGui.Selection.clearSelection()
 

@@ -18,9 +18,10 @@ def default_folder(pairs):
     return os.path.join(base, "linegear-export")
 
 
-def export_pairs(pairs, out_dir, formats):
+def export_pairs(pairs, out_dir, formats, progress=None):
     """Export every pair (into a sub-folder named after it when there are several) with the
-    batch exporter; returns the paths of the files written."""
+    batch exporter; returns the paths of the files written.  ``progress(label, stage)`` is
+    called at each stage of the exporter."""
     from ..model import export as exporter
     active = FreeCAD.ActiveDocument
     written = []
@@ -28,7 +29,10 @@ def export_pairs(pairs, out_dir, formats):
     try:
         for obj in pairs:
             target = os.path.join(out_dir, obj.Name) if many else out_dir
-            report = exporter.export_pair(obj, target, list(formats))
+            say = None
+            if progress is not None:
+                say = (lambda stage, label=obj.Label: progress(label, stage))
+            report = exporter.export_pair(obj, target, list(formats), progress=say)
             written.extend(os.path.join(target, f["name"]) for f in report.get("files", []))
             written.append(os.path.join(target, "report.json"))
     finally:
@@ -89,6 +93,10 @@ class ExportPanel:
         if path:
             self.folder.setText(path)
 
+    def _progress(self, label, stage):
+        self.result.setText("Exporting %s: %s…" % (label, stage))
+        QtWidgets.QApplication.processEvents(QtCore.QEventLoop.ExcludeUserInputEvents)
+
     def formats(self):
         return [f for f in FORMATS if self.format_boxes[f].isChecked()]
 
@@ -103,7 +111,7 @@ class ExportPanel:
             return []
         QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
         try:
-            self.written = export_pairs(self.pairs, out_dir, formats)
+            self.written = export_pairs(self.pairs, out_dir, formats, progress=self._progress)
             self.error = None
         except (DesignError, OSError, RuntimeError) as e:     # ExportError is a RuntimeError
             self.written, self.error = [], e

@@ -68,7 +68,7 @@ class SlidingPlotPanel:
         layout = QtWidgets.QVBoxLayout(self.form)
         self.figure = Figure(figsize=(6.0, 4.8), dpi=90)
         self.canvas = canvas_cls(self.figure)
-        self.canvas.setMinimumSize(360, 420)
+        self.canvas.setMinimumSize(360, 480)
         self.toolbar = toolbar_cls(self.canvas, self.form)
         layout.addWidget(self.toolbar)
         layout.addWidget(self.canvas, 1)
