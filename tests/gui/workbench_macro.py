@@ -4,6 +4,7 @@ through tests/guiharness.py).  Every check is recorded in GUI_OUT/workbench_resu
 LINEGEAR_SCREENSHOTS (default build/screenshots)."""
 import importlib
 import json
+import math
 import os
 import sys
 import time
@@ -278,6 +279,34 @@ def main():
     check("non-integer N2 refused inline", panel.error is not None and
           panel.error.parameter == "ratio" and panel.ok_enabled() is False,
           panel.message.text())
+    ratio.setValue(8.0)
+    gui_wait(30)
+    # the driven position as the centre distance a instead of m2
+    panel.fields[("pair", "center_distance")].radio.click()
+    gui_wait(30)
+    check("a at θ0 = 90° refused inline", panel.error is not None and
+          panel.error.parameter == "center_distance" and panel.ok_enabled() is False,
+          panel.message.text())
+    index = list(presets.PRESETS).index("intersecting_60deg")
+    panel.preset_box.setCurrentIndex(index)
+    panel.preset_box.activated.emit(index)
+    gui_wait(30)
+    a_field = panel.fields[("pair", "center_distance")]
+    a_shown = a_field.widget.value()
+    a_field.radio.click()
+    gui_wait(30)
+    want = presets.preset("intersecting_60deg")
+    check("switching m2 → a keeps the design", panel.error is None and
+          "center_distance" in panel.design()["pair"] and "m2" not in panel.design()["pair"]
+          and abs(panel.params.m2 - want.m2) < 1e-9 and
+          abs(a_shown - want.center_distance) < 1e-4, "a = %.6f, m2 = %.12g" % (
+              a_shown, panel.params.m2 if panel.params else float("nan")))
+    a_field.widget.setValue(want.center_distance + 1.0)
+    gui_wait(30)
+    check("typing a moves m2 (m2 = (a − m1)·cos θ0)", panel.params is not None and
+          abs(panel.params.m2 - (want.center_distance + 1.0 - want.m1) * math.cos(want.theta0))
+          < 1e-9 and abs(panel.fields[("pair", "m2")].widget.value() - panel.params.m2) < 1e-4,
+          panel.params and panel.params.m2)
     n_before = len(doc.Objects)
     panel.reject()
     gui_wait(50)

@@ -29,7 +29,7 @@ LAYOUT = (
     ("Driving contact curve (wheel 1)", [("pair", "m1"), ("pair", "n1"), ("pair", "cone_angle"),
                                          ("pair", "t_start"), ("pair", "t_end"),
                                          ("pair", "height")]),
-    ("Driven contact curve (wheel 2)", [("pair", "m2")]),
+    ("Driven contact curve (wheel 2)", [("pair", "m2"), ("pair", "center_distance")]),
     ("Tooth profile", [("tooth", "profile_radius"), ("tooth", "profile_angle"),
                        ("tooth", "depth")]),
     ("Wheel bodies", [("body", "driving_bore"), ("body", "driven_bore"), ("body", "margin"),
@@ -38,8 +38,10 @@ LAYOUT = (
 # optional inputs whose default the core derives from the geometry: an "auto" check box
 AUTO_KEYS = {("tooth", "profile_radius"), ("tooth", "depth"), ("body", "driving_bore"),
              ("body", "driven_bore"), ("body", "margin"), ("body", "thickness")}
-# the meshing range end is given either as t1e or as the driving height
-END_KEYS = (("pair", "t_end"), ("pair", "height"))
+# two inputs, one of which is given (a radio button picks it): the meshing range end as t1e or
+# as the driving height; the driven position as m2 or as the centre distance a (θ0 ≠ 90°)
+CHOICES = {("pair", "t_end"): "end", ("pair", "height"): "end",
+           ("pair", "m2"): "position", ("pair", "center_distance"): "position"}
 DEFAULTS = {("pair", "cone_angle"): 0.0, ("pair", "t_start"): 0.0,
             ("tooth", "profile_angle"): 30.0, ("pair", "allow_low_contact_ratio"): False}
 
@@ -57,6 +59,7 @@ def _label_text(spec):
     words = {"shaft_angle": "shaft angle", "ratio": "ratio", "teeth": "driving teeth",
              "cone_angle": "half cone angle", "t_start": "meshing start", "t_end": "meshing end",
              "height": "driving height", "m2": "driven radius at t = 0",
+             "center_distance": "centre distance",
              "profile_radius": "profile radius", "profile_angle": "arc-centre angle",
              "depth": "tooth depth", "driving_bore": "driving bore radius",
              "driven_bore": "driven bore radius", "margin": "body margin",
@@ -107,9 +110,11 @@ class PairEditorPanel:
         if pair_obj is not None:
             from .. import model
             self.original = model.pair_parameters(pair_obj)
-            self.load_design(self.original.to_design())
+            # the object's own choices (height or t1e, m2 or a, auto defaults)
+            self.original_design = model.design_from_properties(pair_obj)
+            self.load_design(self.original_design)
         else:
-            self.original = None
+            self.original = self.original_design = None
             key = preset_key or presets.DEFAULT
             self.preset_box.setCurrentIndex(list(presets.PRESETS).index(key))
             self.load_preset(key)
@@ -149,7 +154,7 @@ class PairEditorPanel:
         self.message.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
         top.addWidget(self.message)
 
-        self.end_group = QtWidgets.QButtonGroup(form)
+        self.choice_groups = {g: QtWidgets.QButtonGroup(form) for g in set(CHOICES.values())}
         for title, keys in LAYOUT:
             box = QtWidgets.QGroupBox(title)
             grid = QtWidgets.QGridLayout(box)
@@ -223,10 +228,10 @@ class PairEditorPanel:
             auto.setObjectName(spec.key + "_auto")
             auto.setToolTip("Let the core derive %s from the geometry" % spec.key)
             auto.toggled.connect(lambda *_, sk=sk: self._changed(sk, auto_toggled=True))
-        if sk in END_KEYS:
+        if sk in CHOICES:
             radio = QtWidgets.QRadioButton()
             radio.setObjectName(spec.key + "_mode")
-            self.end_group.addButton(radio)
+            self.choice_groups[CHOICES[sk]].addButton(radio)
             radio.toggled.connect(lambda *_, sk=sk: self._changed(sk, auto_toggled=True))
         return _Field(spec, w, auto, radio)
 
@@ -246,11 +251,11 @@ class PairEditorPanel:
             self._exact = {}
             self.name_edit.setText(design.get("name", "line gear pair"))
             pair = dict(design.get("pair", {}))
-            if "center_distance" in pair and resolved is not None:
-                pair["m2"] = resolved.m2
             tables = {"pair": pair, "tooth": design.get("tooth", {}),
                       "body": design.get("body", {})}
-            end_mode = ("pair", "height") if "height" in pair else ("pair", "t_end")
+            chosen = {("pair", "height") if "height" in pair else ("pair", "t_end"),
+                      ("pair", "center_distance") if "center_distance" in pair
+                      else ("pair", "m2")}
             for sk, field in self.fields.items():
                 section, key = sk
                 given = tables[section].get(key)
@@ -266,7 +271,7 @@ class PairEditorPanel:
                 if field.auto is not None:
                     field.auto.setChecked(given is None)
                 if field.radio is not None:
-                    field.radio.setChecked(sk == end_mode)
+                    field.radio.setChecked(sk in chosen)
                 if value is not None:
                     field.widget.setValue(value)
                     self._exact[sk] = value
@@ -278,7 +283,8 @@ class PairEditorPanel:
     @staticmethod
     def _resolved_value(p, sk):
         key = sk[1]
-        return {"t_end": p.t1e, "height": p.height, "profile_radius": p.r, "depth": p.depth,
+        return {"t_end": p.t1e, "height": p.height, "m2": p.m2,
+                "center_distance": p.center_distance, "profile_radius": p.r, "depth": p.depth,
                 "driving_bore": p.bore(1), "driven_bore": p.bore(2), "margin": p.margin,
                 "thickness": p.thickness}.get(key)
 
@@ -351,10 +357,26 @@ class PairEditorPanel:
             self.message.setText("✓ valid design")
             self.message.setStyleSheet("color: #006000;")
             self._show_derived(self.params)
+            self._show_resolved(self.params)
         self._set_ok_enabled(self.error is None)
         if self.apply_button is not None:
             self.apply_button.setEnabled(self.error is None)
         return self.error is None
+
+    def _show_resolved(self, p):
+        """Disabled fields (auto defaults, the alternative not chosen) show the values the core
+        derives, so ticking them off or switching starts from the same design."""
+        self._loading = True
+        try:
+            for sk, field in self.fields.items():
+                if field.spec.kind == "bool" or field.widget.isEnabled():
+                    continue
+                value = self._resolved_value(p, sk)
+                if value is not None:
+                    field.widget.setValue(value)
+                    self._exact[sk] = value
+        finally:
+            self._loading = False
 
     def _field_of(self, parameter):
         key = str(parameter).split(".")[-1]
@@ -479,7 +501,7 @@ class PairEditorPanel:
             except DesignError:
                 current = None
             if current != self.original:        # undo could not restore it: put it back
-                model.set_parameters(self.obj, self.original)
+                model.set_parameters(self.obj, self.original_design)
             self.doc.recompute()
         self._close()
         return True
