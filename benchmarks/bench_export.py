@@ -73,8 +73,9 @@ def main():
     w = res["worst"]
     print(f"  worst interference {w['interference_volume']:.3g} mm³, penetration "
           f"{1e3 * w['penetration']:.3g} µm, contact offset {1e3 * w['contact_offset']:.3g} µm,"
-          f" ratio from contacts {res['mean_ratio_contact']:.6f} (max rel. error "
-          f"{100 * w['ratio_contact_rel_error']:.4f} %), positive drive "
+          f" ratio from contacts {res['mean_ratio_contact']:.6f} (step by step max rel. "
+          f"error {100 * w['ratio_contact_rel_error']:.4f} %, fitted per contact "
+          f"{100 * res['ratio_contact_fit_rel_error']:.4f} %), positive drive "
           f"{res['drive_test']['positive_drive']}")
 
 

@@ -153,7 +153,8 @@ def test_table1_contacts_and_ratio(table1_checks, stem):
             assert m["t1"] == pytest.approx(m["t"], abs=3e-3)
     # the ratio implied by the contact points, and the cycle closes on itself
     assert res["mean_ratio_contact"] == pytest.approx(p.i, rel=1e-3)
-    assert res["worst"]["ratio_contact_rel_error"] <= 2e-3
+    assert res["worst"]["ratio_contact_rel_error"] <= 5e-3          # step by step (K = 3)
+    assert res["ratio_contact_fits"] and res["ratio_contact_fit_rel_error"] <= 1e-3
     assert len(rows[0]["places"]) == len(rows[-1]["places"])
     assert res["periodicity"]["interference_volume"] <= 1e-9
     # consistency of the drive verdict with what the flank pairs did

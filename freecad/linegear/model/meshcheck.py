@@ -44,7 +44,11 @@ kinematics (only from blocking pairs)
 ratio from the contacts
     i_contact = Δφ / Δt2 of the same contact place (curve and tooth) between positions: how the
     driven contact parameter of the measured contact point advances against φ (analytically
-    t2 = t/i, so i_contact = i).  Available whether or not the flanks block.
+    t2 = t/i, so i_contact = i); and, per contact followed over ≥ 3 positions, the inverse of
+    the least-squares slope of t2 against φ.  Available whether or not the flanks block.
+    Where σ ≈ 0 the two contact curves are nearly tangent, so where exactly they cross is
+    ill-conditioned along them (µm of edge tolerance become tens of µm along the curve): the
+    step-by-step ratio then scatters by more than the fitted one, the finer the steps.
 drive test
     Once per run the driven wheel is turned by ± a quarter of its angular pitch, π/(2·N2), at
     the first position and the boolean common is measured again: zero volume in both senses
@@ -372,6 +376,26 @@ def _contact_ratios(rows):
     return out
 
 
+def _contact_ratio_fits(rows):
+    """Per contact place followed over ≥ 3 positions (same curve and tooth): the least-squares
+    slope of t2 against φ; its inverse is the ratio implied by the contacts over the whole
+    stretch (robust where single steps are ill-conditioned)."""
+    tracks = {}
+    for r in rows:
+        for m in r["places"]:
+            if "t2" in m:
+                tracks.setdefault((m["curve"], m["tooth"]), []).append((r["phi"], m["t2"]))
+    out = []
+    for (curve, tooth), pts in sorted(tracks.items()):
+        if len(pts) >= 3:
+            phi, t2 = np.array(pts).T
+            slope = float(np.polyfit(phi, t2, 1)[0])
+            if slope != 0:
+                out.append({"curve": curve, "tooth": tooth, "positions": len(pts),
+                            "ratio": 1.0 / slope})
+    return out
+
+
 def _summarise(p: PairParameters, rows) -> Dict[str, Any]:
     phis = [r["phi"] for r in rows]
     fwd = _ratio_series(phis, [r["psi_forward"] for r in rows])
@@ -392,6 +416,7 @@ def _summarise(p: PairParameters, rows) -> Dict[str, Any]:
         return max(vals) if vals else None
 
     all_con = [v for vs in con for v in vs]
+    fits = _contact_ratio_fits(rows)
     te_f = [r["psi_forward"] - r["psi_nominal"] for r in rows if r["psi_forward"] is not None]
     te_r = [r["psi_reverse"] - r["psi_nominal"] for r in rows if r["psi_reverse"] is not None]
     e = sl.extrema(p)
@@ -420,6 +445,9 @@ def _summarise(p: PairParameters, rows) -> Dict[str, Any]:
             "transmission_error_reverse": max(abs(v) for v in te_r) if te_r else None,
         },
         "mean_ratio_contact": float(np.mean(all_con)) if all_con else None,
+        "ratio_contact_fits": fits,
+        "ratio_contact_fit_rel_error": (max(abs(f["ratio"] - p.i) / p.i for f in fits)
+                                        if fits else None),
         "mean_ratio_forward": _mean_ratio(phis, [r["psi_forward"] for r in rows]),
         "mean_ratio_reverse": _mean_ratio(phis, [r["psi_reverse"] for r in rows]),
         # the cycle closes: the last position is the first one a driving tooth further on
@@ -565,8 +593,10 @@ def format_result(res: Dict[str, Any]) -> str:
         f"pair 2 {_opt(w['flank2_clearance'], 1e3, '.4g')} µm",
         f"  contact points        at most {1e3 * w['contact_offset']:.4g} µm from the "
         f"analytic meshing points",
-        f"  ratio from contacts   mean {_opt(res['mean_ratio_contact'])}, max rel. error "
-        f"{pct(w['ratio_contact_rel_error'])} (i = {res['ratio']:.6g})",
+        f"  ratio from contacts   step by step: mean {_opt(res['mean_ratio_contact'])}, max "
+        f"rel. error {pct(w['ratio_contact_rel_error'])}; fitted over each contact's stretch "
+        f"({len(res['ratio_contact_fits'])} contacts): max rel. error "
+        f"{pct(res['ratio_contact_fit_rel_error'])} (i = {res['ratio']:.6g})",
         f"  blocking flank pairs  {w['places'] - w['free_places']} of {w['places']} places; "
         f"forward ratio max rel. error {pct(w['ratio_forward_rel_error'])}, reverse "
         f"{pct(w['ratio_reverse_rel_error'])}; backlash {_opt(w['backlash_min'], 1e6)} … "
