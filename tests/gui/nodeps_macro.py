@@ -43,6 +43,19 @@ def main():
     gui_wait(50)
     check("a pair is made through the editor without scipy", ok and panel.created is not None
           and common.is_pair(panel.created) and len(doc.Objects) > 2, len(doc.Objects))
+    # a pair made by a script (no command) gets its view providers from the workbench
+    from freecad.linegear import model
+    from freecad.linegear.core import presets
+    from freecad.linegear.gui.view_provider import (ViewProviderLineGearChild,
+                                                     ViewProviderLineGearPair)
+    scripted = model.make_pair(doc, presets.preset_path("table1_no1"))
+    gui_wait(200)
+    kids = list(model.children(scripted).values())
+    check("a scripted pair gets its view providers and is shown",
+          isinstance(scripted.ViewObject.Proxy, ViewProviderLineGearPair) and len(kids) >= 2
+          and all(isinstance(c.ViewObject.Proxy, ViewProviderLineGearChild) and
+                  c.ViewObject.isVisible() for c in kids),
+          [(c.Name, type(c.ViewObject.Proxy).__name__, c.ViewObject.isVisible()) for c in kids])
     texts = []
     for name, needs in (("LineGear_SlidingPlot", "matplotlib"), ("LineGear_Optimize", "scipy"),
                         ("LineGear_Rig", "pyserial")):
