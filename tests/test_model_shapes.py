@@ -305,6 +305,8 @@ def test_volume_agrees_with_fine_mesh(wheels, key, j):
     defl = 5e-5 * s.BoundBox.DiagonalLength
     mesh = MeshPart.meshFromShape(Shape=s, LinearDeflection=defl, AngularDeflection=0.1)
     assert mesh.CountFacets > 1000
+    # watertight: the sewn copies' common edges are discretized alike on both sides
+    assert mesh.isSolid() and not mesh.hasNonManifolds() and mesh.countComponents() == 1
     rel = abs(mesh.Volume - s.Volume) / s.Volume
     assert rel <= MESH_REL_TOL, (key, j, s.Volume, mesh.Volume, rel)
 

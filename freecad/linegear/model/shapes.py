@@ -47,6 +47,7 @@ CURVE_TOLERANCE = 1e-6          # mm, B-spline approximation of the analytic cur
 CURVE_DEGREE = 8
 CURVE_SAMPLES = 161             # analytic points fed to the approximation
 CURVE_NAMES = ("R1", "R2", "R1c", "R2c")   # first/second contact curve, first/second aux curve
+SEW_TOLERANCE = 1e-6           # mm, joining the rotated sector copies
 BUILD_COUNT = Counter()         # wheel solids built per wheel index (tests: "only moved")
 
 
@@ -357,10 +358,12 @@ def _build_wheel_sector(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
     for k in range(w.N):
         c = unit.copy()
         if k:
-            c.transformShape(matrix3(G.tooth_rotation(w, k)))
+            # copy=True: rotate the geometry itself (no TopLoc location on the copies): the
+            # mesher then discretizes the sewn edges identically on both sides
+            c.transformShape(matrix3(G.tooth_rotation(w, k)), True)
         copies.append(c)
     sewn = Part.Compound(copies)
-    sewn.sewShape()
+    sewn.sewShape(SEW_TOLERANCE)
     shells = sewn.Shells
     if len(shells) != 1 or not shells[0].isClosed():
         raise RuntimeError(f"wheel {j}: sewing the sectors gave {len(shells)} shells")
