@@ -382,6 +382,26 @@ def main():
           "volume %.4f -> %.4f -> %.4f" % (v3, changed, model.wheels(p3)[0].Shape.Volume))
     FreeCADGui.Selection.clearSelection()
 
+    # an invalid value set outside the editor (no recompute yet): Edit opens on it, shows the
+    # core's message, and typing a valid value lets OK rebuild the pair
+    pp = pairs["parallel_0deg"]
+    pp.Ratio = 2.5                                 # N2 = 2.5·3 = 7.5: not an integer
+    FreeCADGui.Selection.addSelection(pp)
+    FreeCADGui.runCommand("LineGear_EditPair")
+    gui_wait(100)
+    panel = common.current_panel
+    check("editor opens on an invalid pair with the core's message",
+          isinstance(panel, PairEditorPanel) and panel.obj is pp and panel.error is not None
+          and panel.error.parameter == "ratio" and panel.ok_enabled() is False,
+          panel.message.text() if isinstance(panel, PairEditorPanel) else panel)
+    panel.fields[("pair", "ratio")].widget.setValue(2.0)
+    gui_wait(30)
+    pressed = panel.click_ok()
+    gui_wait(100)
+    check("fixing it in the editor rebuilds the pair", pressed and pp.isValid() and
+          model.pair_parameters(pp) == presets.preset("parallel_0deg"), pp.getStatusString())
+    FreeCADGui.Selection.clearSelection()
+
     # -- 7. sliding-rate panel on two pairs ---------------------------------------------------
     from freecad.linegear.gui.sliding_panel import SlidingPlotPanel
     FreeCADGui.Selection.addSelection(p1)

@@ -109,9 +109,14 @@ class PairEditorPanel:
         self.form = self._build()
         if pair_obj is not None:
             from .. import model
-            self.original = model.pair_parameters(pair_obj)
-            # the object's own choices (height or t1e, m2 or a, auto defaults)
+            # the object's own choices (height or t1e, m2 or a, auto defaults); it may hold
+            # an invalid design (set in the property editor): the editor then opens on it,
+            # shows the core's message and lets the user fix it
             self.original_design = model.design_from_properties(pair_obj)
+            try:
+                self.original = model.pair_parameters(pair_obj)
+            except DesignError:
+                self.original = None
             self.load_design(self.original_design)
         else:
             self.original = self.original_design = None
@@ -481,8 +486,11 @@ class PairEditorPanel:
                 raise
             self.created = obj
         else:
-            if not self.applied or model.pair_parameters(self.obj) != self.params \
-                    or self.obj.Label != (self.name_edit.text() or self.obj.Label):
+            try:
+                same = self.applied and model.pair_parameters(self.obj) == self.params
+            except DesignError:
+                same = False
+            if not same or self.obj.Label != (self.name_edit.text() or self.obj.Label):
                 self.apply()
         if self._transaction:
             self.doc.commitTransaction()
@@ -494,15 +502,13 @@ class PairEditorPanel:
         if self._transaction:
             self.doc.abortTransaction()
             self._transaction = False
-        if self.obj is not None and self.original is not None:
+        if self.obj is not None:
             from .. import model
-            try:
-                current = model.pair_parameters(self.obj)
-            except DesignError:
-                current = None
-            if current != self.original:        # undo could not restore it: put it back
+            if model.design_from_properties(self.obj) != self.original_design \
+                    and self.original is not None:   # undo could not restore it: put it back
                 model.set_parameters(self.obj, self.original_design)
-            self.doc.recompute()
+            if self.applied:
+                self.doc.recompute()
         self._close()
         return True
 
