@@ -20,7 +20,8 @@ test: setup
 
 # The GUI tests alone (the real FreeCAD under xvfb-run); screenshots in build/screenshots/.
 test-gui: setup
-	$(PY) -m pytest -q -p no:cacheprovider tests/test_guiharness.py tests/test_gui_workbench.py
+	$(PY) -m pytest -q -p no:cacheprovider tests/test_guiharness.py tests/test_gui_workbench.py \
+		tests/test_gui_nodeps.py
 
 # Refresh the README's workbench screenshots from the GUI test's output.
 screenshots: test-gui
