@@ -76,6 +76,32 @@ def type_text(widget, text):
     gui_wait(10)
 
 
+def tree_double_click(obj):
+    """Double-click obj's row in the Model tree, as the user does.  False if no row found."""
+    mw = FreeCADGui.getMainWindow()
+    tabs = mw.findChild(QtWidgets.QTabWidget, "combiTab")
+    if tabs is not None:
+        tabs.setCurrentIndex(0)                       # the Model tab
+    gui_wait(50)
+    for tree in mw.findChildren(QtWidgets.QTreeWidget):
+        if not tree.isVisible():
+            continue
+        items = tree.findItems(obj.Label, QtCore.Qt.MatchExactly | QtCore.Qt.MatchRecursive, 0)
+        if not items:
+            continue
+        tree.scrollToItem(items[0])
+        gui_wait(20)
+        pos = QtCore.QPointF(tree.visualItemRect(items[0]).center())
+        for kind in (QtCore.QEvent.MouseButtonPress, QtCore.QEvent.MouseButtonRelease,
+                     QtCore.QEvent.MouseButtonDblClick, QtCore.QEvent.MouseButtonRelease):
+            ev = QtGui.QMouseEvent(kind, pos, QtCore.Qt.LeftButton,
+                                   QtCore.Qt.LeftButton if kind != QtCore.QEvent.MouseButtonRelease
+                                   else QtCore.Qt.NoButton, QtCore.Qt.NoModifier)
+            QtWidgets.QApplication.sendEvent(tree.viewport(), ev)
+        return True
+    return False
+
+
 def message_boxes():
     return [w for w in QtWidgets.QApplication.topLevelWidgets()
             if isinstance(w, QtWidgets.QMessageBox) and w.isVisible()
@@ -605,11 +631,12 @@ def main():
     check("reopened: children in the tree", sorted(
         c.Name for c in first.ViewObject.Proxy.claimChildren()) ==
         sorted(c.Name for c in model.children(first).values()))
-    first.ViewObject.Proxy.doubleClicked(first.ViewObject)
-    gui_wait(100)
+    found = tree_double_click(first)
+    gui_wait(200)
     panel = common.current_panel
-    check("reopened: double-click edits", isinstance(panel, PairEditorPanel) and
-          panel.obj is first)
+    check("reopened: double-click in the tree edits", found and
+          isinstance(panel, PairEditorPanel) and panel.obj is first and
+          FreeCADGui.Control.activeDialog(), "row found: %s, panel %s" % (found, panel))
     panel.reject()
     gui_wait(50)
 
