@@ -354,6 +354,8 @@ def _build_wheel_sector(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
     # copy the sector as one compound, so that its own edges stay shared in every copy and
     # the sewing only has to join the copies along S
     unit = Part.Compound(faces)
+    if not unit.isValid():
+        raise RuntimeError(f"wheel {j}: invalid sector")
     copies = []
     for k in range(w.N):
         c = unit.copy()
@@ -370,11 +372,13 @@ def _build_wheel_sector(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
     return Part.Solid(shells[0])
 
 
-def _build_wheel_split(params: PairParameters, j: int) -> Part.Shape:
+def _build_wheel_split(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
     """Wheel by splitting the whole ring by all 2N flanks (slow; used for N = 1 and as the
     fallback)."""
     w = params.wheel(j)
     body, ring = _blank(params, j)
+    if seam:
+        body, ring = _rotated(body, G.rot_z(seam)), _rotated(ring, G.rot_z(seam))
     f1, f2 = _cutting_flanks(params, j)
     tools = [ring]
     for k in range(w.N):
@@ -398,9 +402,13 @@ def _build_wheel_split(params: PairParameters, j: int) -> Part.Shape:
     return Part.Solid(Part.Shell(_outer_faces(kept)))
 
 
-def _good(solid):
+FULL_CHECK = False     # True: BRepCheck the whole wheel (the sector is always checked)
+
+
+def _good(solid, full=True):
     return (solid is not None and not solid.isNull() and solid.ShapeType == "Solid"
-            and solid.isValid())
+            and len(solid.Shells) == 1 and solid.Shells[0].isClosed()
+            and (not full or solid.isValid()))
 
 
 def build_wheel(params: PairParameters, j: int) -> Part.Shape:
@@ -416,12 +424,19 @@ def build_wheel(params: PairParameters, j: int) -> Part.Shape:
                 solid = _without_dangling_edges(_build_wheel_sector(params, j, seam))
             except (RuntimeError, Part.OCCError):
                 solid = None
-            if _good(solid):
+            # the sector was checked; its rigid copies, sewn into one closed shell, need no
+            # second full check (0.1–0.2 s) unless FULL_CHECK
+            if _good(solid, full=FULL_CHECK):
                 return solid
-    solid = _without_dangling_edges(_build_wheel_split(params, j))
-    if not _good(solid):
-        raise RuntimeError(f"wheel {j}: could not build a valid solid")
-    return solid
+    error = None
+    for seam in (0.0, 0.37 * 2 * math.pi / w.N):
+        try:
+            solid = _without_dangling_edges(_build_wheel_split(params, j, seam))
+        except (RuntimeError, Part.OCCError) as e:
+            solid, error = None, e
+        if _good(solid):
+            return solid
+    raise RuntimeError(f"wheel {j}: could not build a valid solid ({error or 'invalid'})")
 
 
 def _without_dangling_edges(solid):
