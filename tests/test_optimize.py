@@ -388,3 +388,14 @@ def test_cli_errors_are_one_line_exit_2(args, fragment):
     assert res.returncode == 2
     err = res.stderr.strip().splitlines()
     assert len(err) == 1 and fragment in err[0], res.stderr
+
+
+def test_cli_bounds_as_the_issue_writes_them():
+    """`--bounds NAME=LO:HI ...`: several boxes after one flag (DESIGN first)."""
+    res = run_cli("optimize", example("table1_no1.toml"), "--free", "cone_angle,m1",
+                  "--bounds", "m1=1:3", "cone_angle=0:10")
+    assert res.returncode == 0, res.stderr
+    assert "bounds: cone_angle=0:10, m1=1:3" in res.stdout
+    res = run_cli("optimize", example("table1_no1.toml"), "--free", "m1",
+                  "--bounds", "m1=2:3", "m1=2:4")
+    assert res.returncode == 2

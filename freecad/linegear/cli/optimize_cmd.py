@@ -27,9 +27,9 @@ def add_parser(sub):
                    help="max: minimise max |σ| (default); rms: minimise the RMS of σ1, σ2")
     p.add_argument("--target", metavar="S", type=float, default=None,
                    help="reach max |σ| ≤ S with the smallest normalised change from DESIGN")
-    p.add_argument("--bounds", metavar="NAME=LO:HI", action="append", default=[],
-                   help="search box of a free parameter, same units; repeat it or separate "
-                   "with commas (defaults: see README)")
+    p.add_argument("--bounds", metavar="NAME=LO:HI", nargs="+", action="extend", default=[],
+                   help="search boxes of free parameters, same units: --bounds m1=1:3 "
+                   "cone_angle=0:10 (or comma separated, or repeated; defaults: see README)")
     p.add_argument("--seed", type=int, default=7, help="seed of the global search (default 7)")
     p.add_argument("--out", metavar="FILE", help="write the optimised design (.toml or .json)")
     p.add_argument("--png", metavar="FILE", help="write a before/after plot of σ1 and σ2")
