@@ -130,7 +130,8 @@ def test_meshing_angle_only_moves(pair, doc, fc):
 
 def test_input_change_rebuilds(pair, doc):
     from freecad.linegear import model
-    from freecad.linegear.model import shapes
+    from freecad.linegear.model import features, shapes
+    features._SHAPE_CACHE.clear()
     v0 = _volumes(pair)
     before = dict(shapes.BUILD_COUNT)
     pair.ProfileAngle = 25.0
@@ -144,6 +145,14 @@ def test_input_change_rebuilds(pair, doc):
     finally:
         pair.ProfileAngle = 30.0
         doc.recompute()
+    assert _volumes(pair) == pytest.approx(v0, rel=1e-9)
+    # going back to a recent parameter set comes from the in-process cache, same solid
+    again = dict(shapes.BUILD_COUNT)
+    pair.ProfileAngle = 25.0
+    doc.recompute()
+    assert dict(shapes.BUILD_COUNT) == again and _volumes(pair) == pytest.approx(v1, rel=1e-12)
+    pair.ProfileAngle = 30.0
+    doc.recompute()
     assert _volumes(pair) == pytest.approx(v0, rel=1e-9)
 
 

@@ -156,6 +156,22 @@ class LineGearPair(_Proxy):
             self._writing = False
 
 
+_SHAPE_CACHE = {}              # (j, signature) -> solid: undo, redo, toggling back are instant
+_SHAPE_CACHE_SIZE = 8
+
+
+def _cached_wheel(p, j, sig):
+    from . import shapes
+    key = (j, sig)
+    solid = _SHAPE_CACHE.pop(key, None)
+    if solid is None:
+        solid = shapes.build_wheel(p, j)
+    _SHAPE_CACHE[key] = solid                     # most recent last
+    while len(_SHAPE_CACHE) > _SHAPE_CACHE_SIZE:
+        _SHAPE_CACHE.pop(next(iter(_SHAPE_CACHE)))
+    return solid.copy()
+
+
 class LineGearWheel(_Proxy):
     Type = WHEEL_TYPE
 
@@ -178,7 +194,7 @@ class LineGearWheel(_Proxy):
         p = pair_parameters(obj.Pair)
         sig = wheel_signature(p, obj.Wheel)
         if sig != obj.BuiltFrom or obj.Shape.isNull():
-            obj.Shape = shapes.build_wheel(p, obj.Wheel)
+            obj.Shape = _cached_wheel(p, obj.Wheel, sig)
             obj.BuiltFrom = sig
         obj.Placement = shapes.wheel_placement(p, obj.Wheel, meshing_angle(obj.Pair))
 
