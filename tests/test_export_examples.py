@@ -58,9 +58,15 @@ def test_batch_fails_the_invalid_design_alone(exported_examples):
     assert bad["status"] == "failed"
     assert bad["message"].startswith("ratio = 7.3: ") and "allowed" in bad["message"]
     assert f"FAILED  bad_ratio.toml: {bad['message']}" in exported_examples["stdout"]
-    assert exported_examples["rc"] == 1                     # non-zero: one design failed
-    first = exported_examples["stdout"].splitlines()[0]
-    assert first.startswith("export summary: ") and f"{len(res)} design(s)" in first
+    assert exported_examples["rc"] == 2                     # only an invalid design failed
+    assert exported_examples["stderr"].strip().splitlines() == \
+        [f"linegear export: error: bad_ratio.toml: {bad['message']}"]
+    lines = exported_examples["stdout"].splitlines()
+    progress = [x for x in lines if x.startswith("export [")]     # stderr is no terminal here
+    assert len(progress) == len(res) and progress[-1].startswith(f"export [{len(res)}/")
+    first = [x for x in lines if x.startswith("export summary: ")][0]
+    ok = sum(1 for r in res if r["status"] == "ok")
+    assert f"{ok} exported, {len(res) - ok} failed, {len(res)} design(s)" in first
     for stem in EXAMPLE_STEMS:
         r = result_of(exported_examples, stem)
         # the examples either export cleanly or fail only on the STL watertightness check,
@@ -235,5 +241,6 @@ def test_freecadcmd_invocation(exported_examples, tmp_path):
     bad = ("import sys; from freecad.linegear.cli import main; "
            f"sys.exit(main(['export', {example('nope.toml')!r}, '--out', {str(out)!r}]))")
     r = subprocess.run(["freecadcmd", "-c", bad], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "FAILED  nope.toml: design = " in r.stdout
+    assert "linegear export: error: nope.toml: design = " in r.stderr

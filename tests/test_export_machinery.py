@@ -165,6 +165,7 @@ def test_batch_isolates_failures(tmp_path, stand_in, monkeypatch):
     assert "allowed" in results[1]["message"]
     assert results[2]["message"] == "RuntimeError: boom in the geometry"
     assert "exit code 7" in results[3]["message"]
+    assert [r.get("kind") for r in results[1:4]] == ["input", "export", "export"]
     for r in (results[0], results[4]):
         assert os.path.isfile(os.path.join(r["out"], "report.json"))
     log = stream.getvalue().splitlines()
@@ -265,3 +266,30 @@ def test_weld_points_closes_a_crack_and_the_file_check_sees_it(tmp_path):
     raw[off:off + 4] = np.float32(-0.0).tobytes()
     (tmp_path / "negzero.stl").write_bytes(bytes(raw))
     assert ex.stl_file_topology(str(tmp_path / "negzero.stl"))["file_boundary_edges"] == 0
+
+
+def test_export_exit_codes_and_error_lines(tmp_path, monkeypatch, capsys):
+    """0 all exported; 2 only invalid designs failed; 1 an export failed.  One stderr line per
+    failed design; progress and summary on stdout when stderr is not a terminal."""
+    from freecad.linegear.cli import main
+    bad = tmp_path / "bad.toml"
+    bad.write_text(BAD_DESIGN)
+    monkeypatch.setattr(ex, "build_pair_shapes", stand_in_shapes)
+    good = example("table1_no2.toml")
+    assert main(["export", good, "--out", str(tmp_path / "a"), "--formats", "brep"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["export", good, str(bad), "--out", str(tmp_path / "b"), "--formats",
+                 "brep"]) == 2
+    cap = capsys.readouterr()
+    assert cap.err.splitlines() == ["linegear export: error: bad.toml: ratio = -8: "
+                                    + cap.err.split("ratio = -8: ", 1)[1].strip()]
+    assert "export [2/2]" in cap.out and "1 exported, 1 failed" in cap.out
+
+    def broken(params, phi=0.0):
+        raise RuntimeError("no solid")
+    monkeypatch.setattr(ex, "build_pair_shapes", broken)
+    assert main(["export", good, str(bad), "--out", str(tmp_path / "c"), "--formats",
+                 "brep"]) == 1
+    err = capsys.readouterr().err
+    assert "linegear export: error: table1_no2.toml: RuntimeError: no solid" in err
+    assert "linegear export: error: bad.toml: ratio = -8" in err

@@ -47,8 +47,8 @@ def add_parser(sub):
         description="Build each DESIGN and write, into DIR/<design file stem>/: driving.step, "
         "driven.step, assembly.step, driving.stl, driven.stl (binary, watertight), "
         "driving.brep, driven.brep, pair.FCStd (parametric), sliding.csv, sliding.png and "
-        "report.json.  A failing design is reported and skipped; the exit code is 1 if any "
-        "design failed.")
+        "report.json.  A failing design is reported and skipped; exit code 0 if all were "
+        "exported, 2 if only invalid designs failed, 1 if an export failed.")
     p.add_argument("designs", metavar="DESIGN", nargs="+", help="design files (.toml, .json)")
     p.add_argument("--out", metavar="DIR", required=True, help="output directory")
     p.add_argument("--formats", type=_formats, default=None,
@@ -146,7 +146,7 @@ def export_one(job, progress=None):
     from ..core.params import DesignError
     t0 = time.perf_counter()
     result = {"design": job["design"], "out": job["out"], "status": "failed", "message": None,
-              "seconds": 0.0}
+              "kind": "export", "seconds": 0.0}
     try:
         bootstrap_freecad()
         from ..model.export import ExportError, export_pair
@@ -158,6 +158,7 @@ def export_one(job, progress=None):
                                    for w in ("driving", "driven")})
     except DesignError as e:
         result["message"] = str(e)
+        result["kind"] = "input"
     except Exception as e:              # one design's failure must not stop the batch
         if type(e).__name__ == "ExportError":       # an expected, explained failure
             result["message"] = str(e)
@@ -178,8 +179,8 @@ def _worker(job, conn):
 
 
 class Progress:
-    """Progress of a batch on stderr: one live status line on a terminal, plain lines
-    otherwise (logs, pipes)."""
+    """Progress of a batch: one live status line on a terminal (stderr), plain lines on
+    stdout otherwise (logs, pipes), so that stderr carries only the error lines."""
 
     def __init__(self, total, stream=None):
         self.stream = stream or sys.stderr
@@ -250,7 +251,8 @@ def run_batch(jobs, n_jobs=1, progress=None):
                 k, job = pending.pop(0)
                 if job.get("error"):
                     results[k] = {"design": job["design"], "out": job["out"],
-                                  "status": "failed", "message": job["error"], "seconds": 0.0}
+                                  "status": "failed", "message": job["error"],
+                                  "kind": "input", "seconds": 0.0}
                     if progress:
                         progress.finished(job["label"], results[k])
                     continue
@@ -273,7 +275,7 @@ def run_batch(jobs, n_jobs=1, progress=None):
                     why = (f"signal {-code}" if code is not None and code < 0
                            else f"exit code {code}")
                     results[k] = {"design": jobs[k]["design"], "out": jobs[k]["out"],
-                                  "status": "failed", "seconds": 0.0,
+                                  "status": "failed", "kind": "export", "seconds": 0.0,
                                   "message": f"the worker process died ({why}) before it "
                                              "reported a result"}
                     conn.close()
@@ -338,7 +340,7 @@ def run_export(args) -> int:
     bootstrap_freecad()            # fail early, once, if FreeCAD is missing
     os.makedirs(args.out, exist_ok=True)
     jobs = make_jobs(args.designs, args.out, formats, deflection)
-    progress = Progress(len(jobs))
+    progress = Progress(len(jobs), sys.stderr if sys.stderr.isatty() else sys.stdout)
     results = run_batch(jobs, max(1, min(args.jobs, len(jobs))), progress)
     progress.close()
     seconds = time.perf_counter() - t0
@@ -348,11 +350,19 @@ def run_export(args) -> int:
     with open(os.path.join(args.out, "summary.json"), "w", encoding="utf-8") as fh:
         json.dump(summary, fh, indent=2, ensure_ascii=False)
         fh.write("\n")
-    for r in results:
-        if r.get("traceback"):
-            sys.stderr.write(f"--- {r['design']}:\n{r['traceback']}")
     print(format_summary(results, seconds))
-    return 1 if any(r["status"] != "ok" for r in results) else 0
+    sys.stdout.flush()
+    failed = [r for r in results if r["status"] != "ok"]
+    for r in failed:                 # one line each on stderr (plus a traceback if unexpected)
+        sys.stderr.write(f"linegear export: error: {os.path.basename(r['design'])}: "
+                         f"{r['message']}\n")
+        if r.get("traceback"):
+            sys.stderr.write(r["traceback"])
+    if not failed:
+        return 0
+    # 2: only bad input (design files, parameters), like every other command; 1: an export
+    # of a valid design failed (geometry, checks, I/O, a crashed worker)
+    return 2 if all(r.get("kind") == "input" for r in failed) else 1
 
 
 # ---------------------------------------------------------------------------------------------

@@ -603,8 +603,8 @@ def format_result(res: Dict[str, Any]) -> str:
         f"{_opt(w['backlash_max'], 1e6)} µrad",
         f"  drive test            driven turned ±{d['turn']:.3g} rad at φ = "
         f"{d['phi'] / DEG:.4g}°: common {d['volume_ahead']:.3g} / {d['volume_behind']:.3g} mm³"
-        + ("" if d["positive_drive"] else "  -> NO POSITIVE DRIVE: the solids cannot push "
-           "each other (they only touch along the meshing line)"),
+        + ("" if d["positive_drive"] else "  -> NO POSITIVE DRIVE: the driven wheel turns "
+           "that far both ways without meeting the driving one"),
         f"  max |σ| (Eq. 26)      {res['sigma_absmax']:.6f}",
     ]
     return "\n".join(lines)
