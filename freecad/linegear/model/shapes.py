@@ -22,9 +22,13 @@ Construction of a wheel (all in its curve frame):
    (planes for θ = 0, cylinders for θ = 90°, cones in between): the teeth end flush there.
 2. The two flanks of one tooth are swept slightly beyond the blank on every side (above the top,
    below the root, past both ends), so that they cut the ring transversally.
-3. The ring is split by the flanks; the tooth pieces are kept, the spaces dropped, and the faces
-   of body + teeth are assembled into one closed shell (faces shared by two kept pieces and
-   faces internal to a piece are left out).  See ``_assemble`` for the speed-up by symmetry.
+3. Fundamental sector: one general fuse splits body and ring by the two flanks of tooth 0 and
+   by two helicoidal surfaces S, Rot(k·2π/N)·S through the middles of the neighbouring spaces
+   (``_sector_surface``).  The body sector plus tooth 0 (the spaces dropped; faces shared by
+   the two pieces, internal faces and faces on S left out) is rotated N times — geometry
+   rotated, no locations — and the copies are sewn into one closed shell: no boolean per
+   tooth.  N = 1, or if the sector fails: the whole ring split by all 2N flanks (slow).
+4. One-edge open wires left on end faces by the flank extensions are removed (meshable).
 """
 from __future__ import annotations
 
@@ -82,8 +86,9 @@ def placement_of(pl) -> FreeCAD.Placement:
 
 
 def _rotated(shape, rot):
+    """A copy rotated in its geometry (copy=True: no TopLoc location on the result)."""
     s = shape.copy()
-    s.transformShape(matrix3(rot))
+    s.transformShape(matrix3(rot), True)
     return s
 
 
