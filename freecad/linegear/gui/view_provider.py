@@ -7,12 +7,29 @@ import FreeCADGui
 from . import icon
 
 
-class ViewProviderLineGearPair:
+class _Stateless:
+    """A view provider that saves nothing: FreeCAD 0.20 (__getstate__) and 0.21+ (dumps)."""
+
     def __init__(self, vobj):
         vobj.Proxy = self
 
     def attach(self, vobj):
         self.Object = vobj.Object      # not saved: __getstate__ returns None
+
+    def __getstate__(self):
+        return None
+
+    def __setstate__(self, state):
+        return None
+
+    def dumps(self):
+        return None
+
+    def loads(self, state):
+        return None
+
+
+class ViewProviderLineGearPair(_Stateless):
 
     def getIcon(self):
         return icon("LineGear_Pair")
@@ -57,18 +74,6 @@ class ViewProviderLineGearPair:
             FreeCADGui.Control.closeDialog()
         return True
 
-    # no state: FreeCAD 0.20 (__getstate__) and 0.21+ (dumps)
-    def __getstate__(self):
-        return None
-
-    def __setstate__(self, state):
-        return None
-
-    def dumps(self):
-        return None
-
-    def loads(self, state):
-        return None
 
 
 # colours of the children: driving wheel brass, driven wheel steel blue, contact curves red,
@@ -78,16 +83,10 @@ STYLE = {"LineGearWheel": {1: (0.86, 0.66, 0.26), 2: (0.50, 0.64, 0.86)},
                            "R1c": (0.10, 0.55, 0.20), "R2c": (0.10, 0.55, 0.20)}}
 
 
-class ViewProviderLineGearChild:
+class ViewProviderLineGearChild(_Stateless):
     """View provider of a wheel or curve feature.  The model (App only) creates them without
     one, and a Part::FeaturePython whose view provider has no proxy never gets its display
     modes in the GUI (it stays invisible): this gives it the standard Part display modes."""
-
-    def __init__(self, vobj):
-        vobj.Proxy = self
-
-    def attach(self, vobj):
-        self.Object = vobj.Object          # not saved: __getstate__ returns None
 
     def getIcon(self):
         obj = getattr(self, "Object", None)
@@ -103,17 +102,6 @@ class ViewProviderLineGearChild:
             return pair.ViewObject.Proxy.doubleClicked(pair.ViewObject)
         return False
 
-    def __getstate__(self):
-        return None
-
-    def __setstate__(self, state):
-        return None
-
-    def dumps(self):
-        return None
-
-    def loads(self, state):
-        return None
 
 
 def style_child(child):

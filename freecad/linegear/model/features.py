@@ -172,62 +172,61 @@ def _cached_wheel(p, j, sig):
     return solid.copy()
 
 
-class LineGearWheel(_Proxy):
+class _PairChild(_Proxy):
+    """A wheel or curve of a pair: linked to the pair, rebuilt only when the parameters of its
+    shape change (``BuiltFrom``), moved to the pair's MeshingAngle on every recompute."""
+
+    def __init__(self, obj, pair, j, role, built_doc):
+        super().__init__(obj)
+        obj.addProperty("App::PropertyLink", "Pair", "LineGear", "the line-gear pair")
+        obj.addProperty("App::PropertyInteger", "Wheel", "LineGear", "1 driving, 2 driven")
+        obj.addProperty("App::PropertyString", "Role", "LineGear", "role in the pair")
+        obj.addProperty("App::PropertyString", "BuiltFrom", "LineGear", built_doc)
+        for name in ("Wheel", "Role"):
+            obj.setEditorMode(name, 1)
+        obj.setEditorMode("BuiltFrom", 2)
+        obj.Pair = pair
+        obj.Wheel = j
+        obj.Role = role
+
+    def build(self, obj, p, sig):
+        raise NotImplementedError
+
+    def execute(self, obj):
+        from . import shapes
+        p = pair_parameters(obj.Pair)
+        sig = wheel_signature(p, obj.Wheel)
+        if sig != obj.BuiltFrom or obj.Shape.isNull():
+            obj.Shape = self.build(obj, p, sig)
+            obj.BuiltFrom = sig
+        obj.Placement = shapes.wheel_placement(p, obj.Wheel, meshing_angle(obj.Pair))
+
+
+class LineGearWheel(_PairChild):
     Type = WHEEL_TYPE
 
     def __init__(self, obj, pair, j):
-        super().__init__(obj)
-        obj.addProperty("App::PropertyLink", "Pair", "LineGear", "the line-gear pair")
-        obj.addProperty("App::PropertyInteger", "Wheel", "LineGear", "1 driving, 2 driven")
-        obj.addProperty("App::PropertyString", "Role", "LineGear", "role in the pair")
-        obj.addProperty("App::PropertyString", "BuiltFrom", "LineGear",
-                        "parameters of the current solid (JSON)")
-        for name in ("Wheel", "Role", "BuiltFrom"):
-            obj.setEditorMode(name, 1)
-        obj.setEditorMode("BuiltFrom", 2)
-        obj.Pair = pair
-        obj.Wheel = j
-        obj.Role = WHEEL_ROLES[j]
+        super().__init__(obj, pair, j, WHEEL_ROLES[j], "parameters of the current solid (JSON)")
 
-    def execute(self, obj):
-        from . import shapes
-        p = pair_parameters(obj.Pair)
-        sig = wheel_signature(p, obj.Wheel)
-        if sig != obj.BuiltFrom or obj.Shape.isNull():
-            obj.Shape = _cached_wheel(p, obj.Wheel, sig)
-            obj.BuiltFrom = sig
-        obj.Placement = shapes.wheel_placement(p, obj.Wheel, meshing_angle(obj.Pair))
+    def build(self, obj, p, sig):
+        return _cached_wheel(p, obj.Wheel, sig)
 
 
-class LineGearCurve(_Proxy):
+class LineGearCurve(_PairChild):
     Type = CURVE_TYPE
 
     def __init__(self, obj, pair, j, curve):
-        super().__init__(obj)
-        obj.addProperty("App::PropertyLink", "Pair", "LineGear", "the line-gear pair")
-        obj.addProperty("App::PropertyInteger", "Wheel", "LineGear", "1 driving, 2 driven")
+        super().__init__(obj, pair, j, CURVE_ROLES[(j, curve)],
+                         "parameters of the current curve (JSON)")
         obj.addProperty("App::PropertyString", "Curve", "LineGear",
                         "R1/R2 first/second contact curve, R1c/R2c auxiliary curves (Eq. 9, "
                         "16, 23), tooth 0")
-        obj.addProperty("App::PropertyString", "Role", "LineGear", "role in the pair")
-        obj.addProperty("App::PropertyString", "BuiltFrom", "LineGear",
-                        "parameters of the current curve (JSON)")
-        for name in ("Wheel", "Curve", "Role"):
-            obj.setEditorMode(name, 1)
-        obj.setEditorMode("BuiltFrom", 2)
-        obj.Pair = pair
-        obj.Wheel = j
+        obj.setEditorMode("Curve", 1)
         obj.Curve = curve
-        obj.Role = CURVE_ROLES[(j, curve)]
 
-    def execute(self, obj):
+    def build(self, obj, p, sig):
         from . import shapes
-        p = pair_parameters(obj.Pair)
-        sig = wheel_signature(p, obj.Wheel)
-        if sig != obj.BuiltFrom or obj.Shape.isNull():
-            obj.Shape = shapes.curve_bspline(p, obj.Wheel, obj.Curve).toShape()
-            obj.BuiltFrom = sig
-        obj.Placement = shapes.wheel_placement(p, obj.Wheel, meshing_angle(obj.Pair))
+        return shapes.curve_bspline(p, obj.Wheel, obj.Curve).toShape()
 
 
 # ---------------------------------------------------------------------------------------------
