@@ -58,14 +58,18 @@ def main(argv=None):
 
     doc = FreeCAD.newDocument("bench")
     pair = model.make_pair(doc, DESIGN)
-    angles = iter([29.0, 30.0] * (a.repeat + 1))
+    fresh = iter([29.0 - 0.25 * k for k in range(1, a.repeat + 2)])
+    toggle = iter([29.0, 30.0] * (a.repeat + 1))
 
-    def change():
-        pair.ProfileAngle = next(angles)
+    def change(values):
+        pair.ProfileAngle = next(values)
         doc.recompute()
-    tdoc, _ = best(change, a.repeat)
-    print(f"  document: ProfileAngle change + recompute (pair, 2 wheels, 8 curves): "
+    tdoc, _ = best(lambda: change(fresh), a.repeat)
+    print(f"  document: ProfileAngle to a new value + recompute (2 wheels, 8 curves): "
           f"{tdoc:6.3f} s")
+    tcache, _ = best(lambda: change(toggle), a.repeat)
+    print(f"  document: ProfileAngle back to a recent value (wheel cache, like undo) : "
+          f"{tcache:6.3f} s")
     phis = iter(range(1, 100))
 
     def move():
