@@ -17,6 +17,7 @@ main window's event loop is up, with these names pre-set in the macro's globals:
 
 - ``gui_wait(ms)``   spin the Qt event loop for ``ms`` milliseconds (timers, redraws);
 - ``gui_log(text)``  write one line to the log (flushed at once);
+- ``gui_check(ok, text)``  log ``CHECK ok|FAIL text``; any FAIL makes the exit status 1;
 - ``GUI_OUT``        a folder for artifacts (``LINEGEAR_GUI_OUT``, default build/gui).
 
 If the macro defines ``main()``, it is called after the module body; its return value (None = 0)
@@ -50,6 +51,14 @@ _WRAPPER = textwrap.dedent('''\
         sys.__stdout__.write(str(text) + "\\n")
         sys.__stdout__.flush()
 
+    _FAILURES = []
+
+    def gui_check(ok, text):
+        gui_log("CHECK %s %s" % ("ok" if ok else "FAIL", text))
+        if not ok:
+            _FAILURES.append(text)
+        return bool(ok)
+
     def gui_wait(ms):
         loop = QtCore.QEventLoop()
         QtCore.QTimer.singleShot(int(ms), loop.quit)
@@ -78,11 +87,13 @@ _WRAPPER = textwrap.dedent('''\
             mw.show()
             gui_wait(50)
             ns = runpy.run_path(_MACRO, run_name="linegear_gui_macro", init_globals={
-                "gui_wait": gui_wait, "gui_log": gui_log,
+                "gui_wait": gui_wait, "gui_log": gui_log, "gui_check": gui_check,
                 "GUI_OUT": os.environ.get("LINEGEAR_GUI_OUT", "")})
             main = ns.get("main")
             result = main() if callable(main) else None
             rc = 0 if result is None else int(result)
+            if _FAILURES and rc == 0:
+                rc = 1
             gui_wait(50)   # let pending timers run: their tracebacks land in the log
         except SystemExit as exc:
             rc = exc.code if isinstance(exc.code, int) else 1

@@ -18,3 +18,10 @@ def test_exception_in_macro_is_a_traceback_and_exit_1():
     rc, log = run_gui_macro(MACRO, timeout=120, env={"LINEGEAR_SELFCHECK": "raise"})
     assert rc == 1, log
     assert "Traceback" in log and "selfcheck deliberate failure" in log
+
+
+def test_a_failed_gui_check_fails_the_run():
+    rc, log = run_gui_macro(MACRO, timeout=120, env={"LINEGEAR_SELFCHECK": "check"})
+    assert rc == 1, log
+    assert "CHECK ok selfcheck passing check" in log
+    assert "CHECK FAIL selfcheck failing check" in log

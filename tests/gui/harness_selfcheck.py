@@ -11,4 +11,8 @@ def main():
     gui_wait(20)
     if os.environ.get("LINEGEAR_SELFCHECK") == "raise":
         raise RuntimeError("selfcheck deliberate failure")
+    if os.environ.get("LINEGEAR_SELFCHECK") == "check":
+        gui_check(True, "selfcheck passing check")
+        gui_check(False, "selfcheck failing check")
+        return None
     return 3

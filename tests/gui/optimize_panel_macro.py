@@ -13,12 +13,7 @@ def main():
     from freecad.linegear import model
     from freecad.linegear.gui import common
     from freecad.linegear.gui.optimize_panel import OptimizeTaskPanel
-    failures = []
-
-    def check(ok, text):
-        gui_log("CHECK %s %s" % ("ok" if ok else "FAIL", text))
-        if not ok:
-            failures.append(text)
+    check = gui_check                       # the harness logs it and fails the run on FAIL
 
     doc = FreeCAD.newDocument("OptimizePanelTest")
     doc.UndoMode = 1
@@ -84,4 +79,4 @@ def main():
           "invalid pair reported in the panel")
     bad.reject()
     gui_wait(100)
-    return 1 if failures else 0
+    return 0

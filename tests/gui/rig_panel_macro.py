@@ -32,12 +32,7 @@ class _PairStandIn:
 def main():
     from freecad.linegear.gui.rig_panel import RigTaskPanel
     from freecad.linegear.rig.simulator import PtySimulator, RigModel
-    failures = []
-
-    def check(ok, text):
-        gui_log("CHECK %s %s" % ("ok" if ok else "FAIL", text))
-        if not ok:
-            failures.append(text)
+    check = gui_check                       # the harness logs it and fails the run on FAIL
 
     def wait_until(cond, seconds):
         for _ in range(int(seconds * 10)):
@@ -116,4 +111,4 @@ def main():
     panel.reject()
     gui_wait(100)
     check(not FreeCADGui.Control.activeDialog(), "panel closed")
-    return 1 if failures else 0
+    return 0
