@@ -35,7 +35,8 @@ def _params(key):
 
 @pytest.fixture(scope="module")
 def wheels(fc):
-    """key -> (params, {j: solid in its curve frame}, {(j, which): flank method})."""
+    """key -> (params, {j: solid in its curve frame},
+    {(j, which): flank method, j: wheel construction})."""
     from freecad.linegear.model import shapes
     out = {}
     for key in DESIGNS:
@@ -44,6 +45,7 @@ def wheels(fc):
         methods = {}
         for j in (1, 2):
             solids[j] = shapes.build_wheel(p, j)
+            methods[j] = shapes.WHEEL_METHOD[j]
             for which in (1, 2):
                 methods[(j, which)] = shapes.FLANK_METHOD[(j, which)]
         out[key] = (p, solids, methods)
@@ -125,7 +127,16 @@ def test_examples_use_the_sweep(wheels):
     """Every flank of every shipped example (and the θ0 = 150° pair) is the sweep, not the
     B-spline-approximation fallback."""
     for key, (_, _, methods) in wheels.items():
-        assert set(methods.values()) == {"sweep"}, (key, methods)
+        flanks = {m for k, m in methods.items() if isinstance(k, tuple)}
+        assert flanks == {"sweep"}, (key, methods)
+
+
+def test_examples_use_the_fast_construction(wheels):
+    """Every wheel of the examples and the θ0 = 150° pair is built from one tooth and its space
+    (rotated copies sewn), not by the slow fallback that splits the ring by all 2N flanks —
+    including the 120° driving wheel, whose teeth overhang the bore."""
+    for key, (_, _, methods) in wheels.items():
+        assert [methods[1], methods[2]] == ["teeth", "teeth"], (key, methods)
 
 
 @pytest.mark.parametrize("key", DESIGNS)
@@ -196,7 +207,11 @@ def test_teeth_evenly_spaced_top_root_and_bore(wheels, key):
             assert not s.isInside(FreeCAD.Vector(*(top_mid - 1e-4 * nx)), 1e-9, False)
         # faces on the top cone (a seam may split one) and on the root cone
         on_top, on_root = _top_and_root_faces(p, j, s)
-        assert w.N <= on_top <= 2 * w.N, (key, j, on_top)
+        lo, hi = shapes.tooth_azimuth_span(p, j)
+        if hi - lo < 2 * math.pi - 0.1:     # the blank's seam is put between the teeth
+            assert on_top == w.N, (key, j, on_top)
+        else:                               # a tooth winding a turn or more: one seam split
+            assert w.N <= on_top <= 2 * w.N, (key, j, on_top)
         assert on_root >= w.N, (key, j, on_root)
         bore = p.bore(j)
         if bore > 0:
@@ -311,12 +326,12 @@ def test_volume_agrees_with_fine_mesh(wheels, key, j):
     assert rel <= MESH_REL_TOL, (key, j, s.Volume, mesh.Volume, rel)
 
 
-def test_sector_and_full_split_agree(fc):
-    """The fast construction (one sector, rotated and sewn) gives the same solid as splitting
-    the whole ring by all 2N flanks."""
+def test_fast_and_full_split_agree(fc):
+    """The fast construction (one tooth and its space, N copies sewn to the body) gives the
+    same solid as splitting the whole ring by all 2N flanks."""
     from freecad.linegear.model import shapes
     p = _params("table1_no2")
-    fast = shapes._build_wheel_sector(p, 1)
+    fast = shapes._build_wheel_teeth(p, 1)
     slow = shapes._build_wheel_split(p, 1)
     assert fast.isValid() and slow.isValid()
     assert abs(fast.Volume - slow.Volume) <= 1e-5 * slow.Volume

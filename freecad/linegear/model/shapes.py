@@ -22,13 +22,16 @@ Construction of a wheel (all in its curve frame):
    (planes for θ = 0, cylinders for θ = 90°, cones in between): the teeth end flush there.
 2. The two flanks of one tooth are swept slightly beyond the blank on every side (above the top,
    below the root, past both ends), so that they cut the ring transversally.
-3. Fundamental sector: one general fuse splits body and ring by the two flanks of tooth 0 and
-   by two helicoidal surfaces S, Rot(k·2π/N)·S through the middles of the neighbouring spaces
-   (``_sector_surface``).  The body sector plus tooth 0 (the spaces dropped; faces shared by
-   the two pieces, internal faces and faces on S left out) is rotated N times — geometry
-   rotated, no locations — and the copies are sewn into one closed shell: no boolean per
-   tooth.  N = 1, or if the sector fails: the whole ring split by all 2N flanks (slow).
-4. One-edge open wires left on end faces by the flank extensions are removed (meshable).
+3. One tooth: a general fuse cuts tooth 0 out of the ring by its two flanks, with the seam of
+   the revolved blank placed where it splits the tooth least (``_seam_azimuth``).  These are
+   the build's only surface–surface intersections.
+4. One space: the tooth-space face beside tooth 0 on the root surface, bounded by the root
+   edges (flank ∩ root cone) of tooth 0 and of its neighbour (a rotated copy) and by arcs of
+   the root circles; those circles of the body are split at the N teeth's root-edge ends.
+5. The body faces but its root face and N copies of the tooth's faces without its root plus
+   its space (geometry rotated, no locations) are sewn into one closed shell: no boolean per
+   tooth.  If that fails: the whole ring split by all 2N flanks (slow).
+6. One-edge open wires left on end faces by the flank extensions are removed (meshable).
 """
 from __future__ import annotations
 
@@ -51,8 +54,9 @@ CURVE_TOLERANCE = 1e-6          # mm, B-spline approximation of the analytic cur
 CURVE_DEGREE = 8
 CURVE_SAMPLES = 161             # analytic points fed to the approximation
 CURVE_NAMES = ("R1", "R2", "R1c", "R2c")   # first/second contact curve, first/second aux curve
-SEW_TOLERANCE = 1e-6           # mm, joining the rotated sector copies
+SEW_TOLERANCE = 1e-6           # mm, joining the rotated tooth copies to the body
 BUILD_COUNT = Counter()         # wheel solids built per wheel index (tests: "only moved")
+WHEEL_METHOD = {}               # j -> "teeth" (one tooth, copies sewn) or "split" (fallback)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -90,6 +94,19 @@ def _rotated(shape, rot):
     s = shape.copy()
     s.transformShape(matrix3(rot), True)
     return s
+
+
+def _tooth_copies(unit, w, count=None):
+    """``unit`` and its copies turned by 1, 2, … tooth pitches (N in all, or ``count``).
+    copy=True: the geometry itself is rotated (no TopLoc location on the copies): the mesher
+    then discretizes the sewn edges identically on both sides."""
+    copies = []
+    for k in range(w.N if count is None else count):
+        c = unit.copy()
+        if k:
+            c.transformShape(matrix3(G.tooth_rotation(w, k)), True)
+        copies.append(c)
+    return copies
 
 
 def _half_plane_point(rho_z):
@@ -262,55 +279,203 @@ def tooth_probe(params: PairParameters, j: int, k: int = 0):
     return V(*(G.tooth_rotation(w, k) @ q))
 
 
-def _sector_surface(params: PairParameters, j: int) -> Part.Face:
-    """Helicoidal boundary S of the fundamental sector of wheel j: the ruled surface swept by
-    the half-plane line through the middle of the tooth space before tooth 0 (azimuth of R_j1
-    turned back by π/(2N)), perpendicular to the generatrix (along x), from above the top
-    through the ring and the whole body.  Rot(k·2π/N)·S bounds the sector on the other side;
-    the wheel is N rotated copies of that sector."""
+def _root_test(params: PairParameters, j: int):
+    """Predicate ``on_root(q, tol)``: does a point lie on the body's root face, the part of the
+    root cone (cylinder, plane) shared by body and tooth ring?  (Near an axis the ring can
+    reach beyond the body: the teeth then overhang the bore.)  Analytic in the axial
+    half-plane, so it holds for any turn of the blank about the axis."""
+    prof = _ring_profile(params, j)
+    c, d = np.asarray(prof[2], dtype=float), np.asarray(prof[3], dtype=float)
+    length = float(np.linalg.norm(d - c))
+    g = (d - c) / length
+    body = G.body_profile(params, j) - c
+    off = np.abs(body[:, 0] * g[1] - body[:, 1] * g[0])
+    along = (body @ g)[off <= 1e-9 * max(1.0, length)]
+    lo, hi = max(0.0, float(along.min())), min(length, float(along.max()))
+
+    def on_root(q, tol=1e-7):
+        rho, z = math.hypot(q.x, q.y) - c[0], q.z - c[1]
+        a = rho * g[0] + z * g[1]
+        return abs(rho * g[1] - z * g[0]) <= tol and lo - tol <= a <= hi + tol
+    return on_root
+
+
+def _face_on(face, on_surface):
+    """Does ``face`` lie on a surface of revolution of the blank?  Its faces are revolved
+    polygon sides, so a face lies on one exactly when all its edges do (each within its own
+    tolerance: intersection edges and their vertices sit up to that far off the surfaces)."""
+    for e in face.Edges:
+        a, b = e.ParameterRange
+        tol = 2.0 * max([e.Tolerance] + [v.Tolerance for v in e.Vertexes])
+        if not all(on_surface(e.valueAt(a + s * (b - a)), tol) for s in (0.0, 0.5, 1.0)):
+            return False
+    return True
+
+
+def _closed_loops(edges):
+    """The closed loops among ``edges`` (end points matched within their vertices'
+    tolerance), each as a list of edges in order; chains that do not close are left out."""
+    ends = [(e.Vertexes[0].Point, e.Vertexes[-1].Point) for e in edges]
+    tol = 4.0 * max(v.Tolerance for e in edges for v in e.Vertexes)
+    unused = set(range(len(edges)))
+    loops = []
+    while unused:
+        i = min(unused)
+        unused.discard(i)
+        start, cur = ends[i]
+        loop = [edges[i]]
+        while cur.distanceToPoint(start) > tol:
+            for k in unused:
+                a, b = ends[k]
+                if a.distanceToPoint(cur) <= tol or b.distanceToPoint(cur) <= tol:
+                    cur = b if a.distanceToPoint(cur) <= tol else a
+                    break
+            else:
+                loop = None
+                break
+            unused.discard(k)
+            loop.append(edges[k])
+        if loop:
+            loops.append(loop)
+    return loops
+
+
+def _azimuth(q):
+    return math.atan2(q.y, q.x)
+
+
+def _arc_span(e):
+    """(ρ, z, start azimuth, angular length) of a circle arc about the wheel axis."""
+    a, b = e.ParameterRange
+    p0, pm, p1 = e.valueAt(a), e.valueAt(0.5 * (a + b)), e.valueAt(b)
+    a0 = _azimuth(p0)
+    to_mid, to_end = (_azimuth(pm) - a0) % (2 * math.pi), (_azimuth(p1) - a0) % (2 * math.pi)
+    if to_end < 1e-12:                      # a whole circle
+        to_end = 2 * math.pi
+    if to_mid <= to_end:                    # counter-clockwise from p0 through pm to p1
+        return math.hypot(p0.x, p0.y), p0.z, a0, to_end
+    return math.hypot(p0.x, p0.y), p0.z, _azimuth(p1), (a0 - _azimuth(p1)) % (2 * math.pi)
+
+
+def _split_root_circles(params: PairParameters, j: int, body, root_edges):
+    """(body faces but its root face, root face): the root face's boundary circles split at
+    the end points of the N teeth's root edges (vertices on edges: no intersection of curves
+    or surfaces), so that they meet the teeth's and the spaces' arcs edge to edge."""
     w = params.wheel(j)
-    st, ct = math.sin(w.theta), math.cos(w.theta)
-    gdir = np.array([st, -ct])
-    inward = np.array([-ct, -st])
-    top0 = G.profile_point(w, 0.0, 0.0)
-    verts = np.vstack([G.body_profile(params, j), np.array(_ring_profile(params, j))])
-    t_of = (verts - top0) @ gdir / w.n           # generatrix position of each vertex, in t
-    x_of = (verts - top0) @ inward               # depth below the top line
-    pad = 0.25 * params.depth
-    span = float(t_of.max() - t_of.min())
-    t_lo = float(t_of.min()) - 0.02 * span - pad / w.n
-    t_hi = float(t_of.max()) + 0.02 * span + pad / w.n
-    x_out = -0.5 * params.depth
-    rho_stop = 0.5 * params.bore(j)
-    x_deep = float(x_of.max()) + pad
-    t = np.linspace(t_lo, t_hi, max(41, int(math.ceil((t_hi - t_lo) / 0.1)) + 1))
-    tops = G.profile_point(w, t, 0.0)
-    x_in = np.full_like(t, x_deep)
-    if ct > 1e-9 and (tops[:, 0] - x_deep * ct).min() < rho_stop:
-        # stop short of the axis: smooth minimum of x_deep and the depth where ρ = ρ_stop;
-        # the smoothing (≤ log 2/β) stays below both the pad and the gap bore − ρ_stop
-        x_axis = (tops[:, 0] - rho_stop) / ct
-        gap = min(pad, (params.bore(j) - rho_stop) / ct) if params.bore(j) > 0 else pad
-        beta = 4.0 * math.log(2.0) / gap
-        lo = np.minimum(x_deep, x_axis)
-        x_in = lo - np.log(np.exp(-beta * (x_deep - lo)) + np.exp(-beta * (x_axis - lo))) / beta
-    turn = G.rot_z(-w.k * math.pi / (2 * w.N))
-    radial = np.stack([w.k * np.cos(t), np.sin(t), 0.0 * t], axis=-1)    # azimuth of R_j1(t)
-    edges = []
-    for x in (np.full_like(t, x_out), x_in):
-        rz = tops + x[:, None] * inward
-        pts = (rz[:, :1] * radial + rz[:, 1:] * np.array([0.0, 0.0, 1.0])) @ turn.T
-        c = Part.BSplineCurve()
-        # S need not be accurate (it only has to stay in the spaces): a loose tolerance keeps
-        # its pole count low; both edges use t as parameter, so the rulings lie in half-planes
-        c.approximate(Points=_vectors(pts), Parameters=[float(v) for v in t], DegMax=6,
-                      Tolerance=1e-4)
-        edges.append(c.toShape())
-    return Part.makeRuledSurface(edges[0], edges[1])
+    edges = [e for c in _tooth_copies(Part.Compound(root_edges), w) for e in c.Edges]
+    ends = list({v.hashCode(): v for e in edges for v in e.Vertexes}.values())
+    _, pieces = body.generalFuse(ends)
+    if len(pieces[0]) != 1:
+        raise RuntimeError(f"wheel {j}: splitting the root circles split the body")
+    on_root = _root_test(params, j)
+    faces = pieces[0][0].Faces
+    root = [f for f in faces if _face_on(f, on_root)]
+    if len(root) != 1:
+        raise RuntimeError(f"wheel {j}: {len(root)} root faces on the body, expected 1")
+    return [f for f in faces if not f.isSame(root[0])], root[0]
 
 
-def _face_keys(shape):
-    return {f.hashCode() for f in shape.Faces}
+def _space_face(params: PairParameters, j: int, root, root_edges, root_arcs):
+    """The tooth-space face beside tooth 0 on the root surface: bounded by the root edges
+    (flank ∩ root cone) of tooth 0 and of its neighbour and by the arcs of the root face's
+    circles between them (the arcs not under a tooth: tooth 0's are ``root_arcs``)."""
+    w = params.wheel(j)
+    pitch = 2 * math.pi / w.N
+    feet = [_arc_span(e) for e in root_arcs]
+
+    def under_a_tooth(e):
+        rho, z, a0, length = _arc_span(e)
+        mid = a0 + 0.5 * length
+        return any(abs(rho - r) <= 1e-6 * max(1.0, r) and abs(z - zz) <= 1e-6 * max(1.0, r)
+                   and (mid - s) % pitch <= span for r, zz, s, span in feet)
+    teeth = _tooth_copies(Part.Compound(root_edges), w, count=min(2, w.N))
+    edges = [e for c in teeth for e in c.Edges]
+    corners = [v.Point for e in edges for v in e.Vertexes]
+    tol = 4.0 * max(v.Tolerance for e in edges for v in e.Vertexes)
+    arcs = [e for e in root.Edges if isinstance(e.Curve, Part.Circle) and not under_a_tooth(e)
+            and any(v.Point.distanceToPoint(c) <= tol for v in e.Vertexes for c in corners)]
+    loops = _closed_loops(arcs + edges)
+    if not loops:
+        raise RuntimeError(f"wheel {j}: the tooth space beside tooth 0 does not close")
+    face = Part.Face(root.Surface, Part.Wire(loops[0]))
+    face.validate()                 # p-curves of the edges on the root surface
+    if not face.isValid() or face.Area <= 0:
+        raise RuntimeError(f"wheel {j}: invalid tooth-space face")
+    return face
+
+
+def tooth_azimuth_span(params: PairParameters, j: int) -> Tuple[float, float]:
+    """(lo, hi): the azimuth interval [rad] covered by tooth 0 of wheel j (its flanks from root
+    to top over the ring), unwrapped: hi − lo > 2π for a tooth winding more than a turn."""
+    w = params.wheel(j)
+    t = np.linspace(w.t_start - params.margin / w.n, w.t_end + params.margin / w.n, 200)
+    deltas = G.flank_delta_range(params.r, params.profile_angle, params.depth)
+    curves = [G.flank_surface(w, t, d, params.r, params.profile_angle, which)
+              for which in (1, 2) for d in deltas]
+    az = [np.unwrap(np.arctan2(c[:, 1], c[:, 0])) for c in curves]
+    # one branch for all four: each curve's start within π of the first curve's start
+    az = [a - 2 * math.pi * round((a[0] - az[0][0]) / (2 * math.pi)) for a in az]
+    return float(min(a.min() for a in az)), float(max(a.max() for a in az))
+
+
+def _seam_azimuth(params: PairParameters, j: int) -> float:
+    """Azimuth for the seam of the revolved blank: where it splits tooth 0 least.
+
+    The seam of the ring's faces of revolution splits every face of the tooth it crosses (the
+    copies inherit the split), and a crossing near a tooth end leaves sliver faces.  A tooth
+    within a turn: the seam goes into the middle of the gap and crosses nothing; a tooth of up
+    to two turns is crossed once, at its middle, where every azimuth is covered only once."""
+    lo, hi = tooth_azimuth_span(params, j)
+    middle = 0.5 * (lo + hi)
+    return middle + math.pi if hi - lo < 2 * math.pi - 0.1 else middle
+
+
+def _build_wheel_teeth(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
+    """Wheel from one tooth, one tooth space and the body.
+
+    One general fuse cuts tooth 0 out of the ring by its two flanks (the only surface–surface
+    intersections of the build); the space beside it is made on the root surface from the
+    root edges of tooth 0 and its neighbour (``_space_face``); the body's faces but its root
+    face and N rotated copies of the tooth (all its faces but its root) with its space are
+    sewn into one closed shell.  No boolean per tooth."""
+    w = params.wheel(j)
+    body, ring = _blank(params, j)
+    if seam:            # the blank is symmetric: turning it only moves its seam
+        body, ring = _rotated(body, G.rot_z(seam)), _rotated(ring, G.rot_z(seam))
+    flank_faces = [f for shell in _cutting_flanks(params, j) for f in shell.Faces]
+    _, pieces = ring.generalFuse(flank_faces)
+    probe = tooth_probe(params, j, 0)
+    tooth = [s for s in pieces[0]
+             if s.BoundBox.isInside(probe) and s.isInside(probe, 1e-9, True)]
+    if len(tooth) != 1:
+        raise RuntimeError(f"wheel {j}: the flanks did not cut one tooth out of the ring")
+    tooth = tooth[0]
+    if not tooth.isValid():
+        raise RuntimeError(f"wheel {j}: invalid tooth")
+    on_root = _root_test(params, j)
+    root = [f for f in tooth.Faces if _face_on(f, on_root)]
+    root_keys = {f.hashCode() for f in root}
+    flank_edges = {e.hashCode() for images in pieces[1:] for f in images for e in f.Edges}
+    root_edges = list({e.hashCode(): e for f in root for e in f.Edges
+                       if e.hashCode() in flank_edges}.values())
+    root_arcs = [e for f in root for e in f.Edges
+                 if e.hashCode() not in flank_edges and isinstance(e.Curve, Part.Circle)]
+    if not root or not root_edges or not root_arcs:
+        raise RuntimeError(f"wheel {j}: tooth root not found")
+    kept, body_root = _split_root_circles(params, j, body, root_edges)
+    space = _space_face(params, j, body_root, root_edges, root_arcs)
+    # copy the tooth and its space as one compound, so that its own edges stay shared in every
+    # copy and the sewing only has to join the copies to each other and to the body
+    unit = Part.Compound([f for f in tooth.Faces if f.hashCode() not in root_keys] + [space])
+    copies = _tooth_copies(unit, w)
+    sewn = Part.Compound(kept + copies)
+    sewn.sewShape(SEW_TOLERANCE)
+    shells = sewn.Shells
+    if len(shells) != 1 or not shells[0].isClosed():
+        raise RuntimeError(f"wheel {j}: sewing the teeth to the body gave {len(shells)} shells")
+    if len(shells[0].Faces) != len(kept) + w.N * len(unit.Faces):
+        raise RuntimeError(f"wheel {j}: sewing lost faces")
+    return Part.Solid(shells[0])
 
 
 def _outer_faces(solids, exclude=()):
@@ -326,55 +491,6 @@ def _outer_faces(solids, exclude=()):
             count[h] += 1
             faces[h] = f
     return [faces[h] for h, c in count.items() if c == 1 and h not in exclude]
-
-
-def _build_wheel_sector(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
-    """Wheel from one fundamental sector (body sector + tooth 0) and N − 1 rotated copies.
-
-    One general fuse splits body and ring by the two flanks of tooth 0 and the sector
-    boundaries S, Rot·S; the sector's faces minus those on S are rotated N times and sewn
-    (copies meet on exactly rotated geometry).  No boolean per tooth."""
-    w = params.wheel(j)
-    body, ring = _blank(params, j)
-    if seam:            # the blank is symmetric: turning it only moves its seam
-        body, ring = _rotated(body, G.rot_z(seam)), _rotated(ring, G.rot_z(seam))
-    f1, f2 = _cutting_flanks(params, j)
-    s0 = _sector_surface(params, j)
-    s1 = _rotated(s0, G.tooth_rotation(w, 1))
-    result, pieces = body.generalFuse([ring, s0, s1, f1, f2])
-    body_pieces, ring_pieces = pieces[0], pieces[1]
-    on_s = {f.hashCode() for f in pieces[2] + pieces[3]}
-    if len(body_pieces) != 2 or len(ring_pieces) != 4:
-        raise RuntimeError(f"wheel {j}: sector split gave {len(body_pieces)} body and "
-                           f"{len(ring_pieces)} ring pieces (expected 2 and 4)")
-    # the tooth is the ring piece without a face on S; the body sector shares its root
-    tooth = [r for r in ring_pieces if not (_face_keys(r) & on_s)]
-    if len(tooth) != 1:
-        raise RuntimeError(f"wheel {j}: tooth piece not found")
-    tooth = tooth[0]
-    sector = [b for b in body_pieces if _face_keys(b) & _face_keys(tooth)]
-    if len(sector) != 1:
-        raise RuntimeError(f"wheel {j}: body sector not found")
-    faces = _outer_faces([sector[0], tooth], exclude=on_s)
-    # copy the sector as one compound, so that its own edges stay shared in every copy and
-    # the sewing only has to join the copies along S
-    unit = Part.Compound(faces)
-    if not unit.isValid():
-        raise RuntimeError(f"wheel {j}: invalid sector")
-    copies = []
-    for k in range(w.N):
-        c = unit.copy()
-        if k:
-            # copy=True: rotate the geometry itself (no TopLoc location on the copies): the
-            # mesher then discretizes the sewn edges identically on both sides
-            c.transformShape(matrix3(G.tooth_rotation(w, k)), True)
-        copies.append(c)
-    sewn = Part.Compound(copies)
-    sewn.sewShape(SEW_TOLERANCE)
-    shells = sewn.Shells
-    if len(shells) != 1 or not shells[0].isClosed():
-        raise RuntimeError(f"wheel {j}: sewing the sectors gave {len(shells)} shells")
-    return Part.Solid(shells[0])
 
 
 def _build_wheel_split(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
@@ -421,19 +537,22 @@ def build_wheel(params: PairParameters, j: int) -> Part.Shape:
     w = params.wheel(j)
     BUILD_COUNT[j] += 1
     solid = None
-    if w.N >= 2:
-        # OCC's general fuse occasionally misses an intersection of a long helicoidal face
-        # with a seam of the revolved blank: then retry with the seam elsewhere
-        for seam in (0.0, 0.37 * 2 * math.pi / w.N):
-            try:
-                solid = _without_dangling_edges(_build_wheel_sector(params, j, seam))
-            except (RuntimeError, Part.OCCError):
-                solid = None
-            # the sector was checked; its rigid copies, sewn into one closed shell, need no
-            # second full check (0.1–0.2 s) unless FULL_CHECK
-            if _good(solid, full=FULL_CHECK):
-                return solid
+    WHEEL_METHOD[j] = "teeth"
+    # OCC's general fuse occasionally misses an intersection of a long helicoidal face with a
+    # seam of the revolved blank: then retry with the seam elsewhere
+    base = _seam_azimuth(params, j)
+    for seam in (base, base + 0.37 * 2 * math.pi / w.N):
+        try:
+            solid = _without_dangling_edges(_build_wheel_teeth(params, j, seam))
+        except (RuntimeError, Part.OCCError):
+            solid = None
+        # the tooth was checked and the wheel's volume is the body's plus N teeth: the rigid
+        # copies, sewn into one closed shell, need no second full check (0.1–0.2 s) unless
+        # FULL_CHECK
+        if _good(solid, full=FULL_CHECK):
+            return solid
     error = None
+    WHEEL_METHOD[j] = "split"
     for seam in (0.0, 0.37 * 2 * math.pi / w.N):
         try:
             solid = _without_dangling_edges(_build_wheel_split(params, j, seam))
