@@ -523,7 +523,7 @@ def _build_wheel_split(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
     return Part.Solid(Part.Shell(_outer_faces(kept)))
 
 
-FULL_CHECK = False     # True: BRepCheck the whole wheel (the sector is always checked)
+FULL_CHECK = False     # True: BRepCheck the whole wheel (the tooth and its space are always checked)
 
 
 def _good(solid, full=True):
@@ -546,9 +546,8 @@ def build_wheel(params: PairParameters, j: int) -> Part.Shape:
             solid = _without_dangling_edges(_build_wheel_teeth(params, j, seam))
         except (RuntimeError, Part.OCCError):
             solid = None
-        # the tooth was checked and the wheel's volume is the body's plus N teeth: the rigid
-        # copies, sewn into one closed shell, need no second full check (0.1–0.2 s) unless
-        # FULL_CHECK
+        # the tooth and its space were checked; their rigid copies, sewn into one closed
+        # shell that kept every face, need no second full check (0.1–0.2 s) unless FULL_CHECK
         if _good(solid, full=FULL_CHECK):
             return solid
     error = None
