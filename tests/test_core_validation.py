@@ -24,6 +24,11 @@ def with_(section="pair", drop=(), **changes):
     return d
 
 
+AXIS = {"name": "axis", "pair": {"shaft_angle": 120.0, "cone_angle": 50.522, "ratio": 16.0,
+                                 "teeth": 1, "m1": 3.6738343746133175, "n1": 1.9656811403913723,
+                                 "m2": 73.1243765650111, "t_start": 0.0,
+                                 "t_end": 6.952713869864214}}
+
 # (design, parameter named in the error, a fragment of the reason)
 CASES = [
     (with_(shaft_angle=180.0), "shaft_angle", "[0°, 180°)"),
@@ -64,6 +69,9 @@ CASES = [
     (with_(allow_low_contact_ratio="yes"), "allow_low_contact_ratio", "boolean"),
     ({"name": 3, "pair": BASE["pair"]}, "name", "text"),
     ({"name": "no pair"}, "pair", "no [pair]"),
+    # found by a random sweep of the model: the ring's small end crossed the axis (a single-
+    # start conic helix whose margin along the generatrix reaches past the apex)
+    (AXIS, "margin", "would reach the driving axis"),
 ]
 
 
@@ -85,6 +93,20 @@ def test_valid_base_and_examples():
             p = load_design(example(name))
             assert p.contact_ratio >= 1.0
             assert math.isclose(p.N2, p.i * p.N1)
+
+
+def test_margin_bound_for_the_ring_at_the_axis():
+    """The refusal's allowed range is right: a margin just inside it builds a ring clear of
+    the axis, one just outside is refused."""
+    import re
+    with pytest.raises(DesignError) as e:
+        from_design(AXIS)
+    most = float(re.search(r"allowed: \[0, ([0-9.]+)\) mm", str(e.value)).group(1))
+    ok = dict(AXIS, body={"margin": 0.999 * most})
+    p = from_design(ok)
+    assert 0 < p.ring_radius_min(1) < p.ring_radius_min(2)
+    with pytest.raises(DesignError):
+        from_design(dict(AXIS, body={"margin": 1.01 * most}))
 
 
 def test_low_contact_ratio_allowed_explicitly():

@@ -273,6 +273,16 @@ class PairParameters:
         mp = w.m_prime(np.array([w.t_start, w.t_end]))
         return float((mp - self.depth * math.cos(w.theta)).min())
 
+    def ring_radius_min(self, j: int) -> float:
+        """Smallest radius of the tooth ring: the teeth from top to root over the meshing range
+        extended by the margin along the generatrix (per unit t it moves by n·(sin θ, −cos θ)
+        in the axial half-plane; the root is the top moved by the depth along −(cos θ, sin θ))."""
+        w = self.wheel(j)
+        st, ct = math.sin(w.theta), math.cos(w.theta)
+        mp = w.m_prime(np.array([w.t_start, w.t_end]))
+        ends = mp + np.array([-1.0, 1.0]) * self.margin * st
+        return float(min(ends.min(), (ends - self.depth * ct).min()))
+
     def bore(self, j: int) -> float:
         given = self.driving_bore if j == 1 else self.driven_bore
         if given is not None:
@@ -440,6 +450,19 @@ def validate(p: PairParameters) -> None:
             raise DesignError(name, value, f"[0, {MAX_LENGTH:g}] mm",
                               "a body size cannot be negative" if value < 0 else
                               "outside the sizes a gear can have")
+    for j in (1, 2):
+        # the ring (and the teeth on it) reaches beyond the meshing range by the margin
+        w = p.wheel(j)
+        if p.ring_radius_min(j) < MIN_LENGTH and math.sin(w.theta) > 1e-12:
+            small_end = float(w.m_prime(np.array([w.t_start, w.t_end])).min())
+            most = (small_end - max(0.0, p.depth * math.cos(w.theta)) - MIN_LENGTH) \
+                / math.sin(w.theta)
+            wheel = "driving" if j == 1 else "driven"
+            raise DesignError("margin", p.margin, f"[0, {max(most, 0.0):.6g}) mm",
+                              f"the {wheel} teeth, extended by the margin along the generatrix, "
+                              f"would reach the {wheel} axis (ring radius "
+                              f"{p.ring_radius_min(j):.6g} mm at its small end); shorten the "
+                              "margin or the meshing range")
     for j, key in ((1, "driving_bore"), (2, "driven_bore")):
         b = p.bore(j)
         root = p.root_radius_min(j) if abs(math.cos(p.wheel(j).theta)) > 1e-9 \

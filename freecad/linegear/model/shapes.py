@@ -430,7 +430,23 @@ def _seam_azimuth(params: PairParameters, j: int) -> float:
     return middle + math.pi if hi - lo < 2 * math.pi - 0.1 else middle
 
 
-def _build_wheel_teeth(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
+def _flank_pieces(face, n):
+    """``face`` (a swept flank) as n faces on its surface, cut at iso-lines along the spine
+    (the surface's longer direction).  OCC's intersection of one long helicoidal face with a
+    periodic face can miss part of the curve; shorter pieces intersect reliably."""
+    if n <= 1:
+        return [face]
+    s = face.Surface
+    u0, u1, v0, v1 = face.ParameterRange
+    if s.NbVPoles >= s.NbUPoles:
+        return [s.toShape(u0, u1, v0 + (v1 - v0) * k / n, v0 + (v1 - v0) * (k + 1) / n)
+                for k in range(n)]
+    return [s.toShape(u0 + (u1 - u0) * k / n, u0 + (u1 - u0) * (k + 1) / n, v0, v1)
+            for k in range(n)]
+
+
+def _build_wheel_teeth(params: PairParameters, j: int, seam=0.0,
+                       flank_pieces=1) -> Part.Shape:
     """Wheel from one tooth, one tooth space and the body.
 
     One general fuse cuts tooth 0 out of the ring by its two flanks (the only surface–surface
@@ -442,7 +458,8 @@ def _build_wheel_teeth(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
     body, ring = _blank(params, j)
     if seam:            # the blank is symmetric: turning it only moves its seam
         body, ring = _rotated(body, G.rot_z(seam)), _rotated(ring, G.rot_z(seam))
-    flank_faces = [f for shell in _cutting_flanks(params, j) for f in shell.Faces]
+    flank_faces = [q for shell in _cutting_flanks(params, j) for f in shell.Faces
+                   for q in _flank_pieces(f, flank_pieces)]
     _, pieces = ring.generalFuse(flank_faces)
     probe = tooth_probe(params, j, 0)
     tooth = [s for s in pieces[0]
@@ -538,19 +555,28 @@ def build_wheel(params: PairParameters, j: int) -> Part.Shape:
     BUILD_COUNT[j] += 1
     solid = None
     WHEEL_METHOD[j] = "teeth"
-    # OCC's general fuse occasionally misses an intersection of a long helicoidal face with a
-    # seam of the revolved blank: then retry with the seam elsewhere
+    # OCC's general fuse occasionally misses part of the intersection of a long helicoidal
+    # flank with a face of revolution: then retry with the seam elsewhere and with each flank
+    # cut into pieces along its length (about one per half turn of the tooth)
     base = _seam_azimuth(params, j)
-    for seam in (base, base + 0.37 * 2 * math.pi / w.N):
+    lo, hi = tooth_azimuth_span(params, j)
+    pieces = max(2, math.ceil((hi - lo) / math.pi))
+    other = base + 0.37 * 2 * math.pi / w.N
+    attempts = [(base, 1), (other, 1), (base, pieces), (other, pieces + 1)]
+    if hi - lo > 4 * math.pi:       # a tooth of two turns or more: whole flanks rarely cut
+        attempts = attempts[2:] + attempts[:2]
+    error = None
+    for seam, n in attempts:
         try:
-            solid = _without_dangling_edges(_build_wheel_teeth(params, j, seam))
-        except (RuntimeError, Part.OCCError):
-            solid = None
+            solid = _without_dangling_edges(_build_wheel_teeth(params, j, seam, n))
+        except (RuntimeError, Part.OCCError) as e:
+            solid, error = None, e
         # the tooth and its space were checked; their rigid copies, sewn into one closed
         # shell that kept every face, need no second full check (0.1–0.2 s) unless FULL_CHECK
         if _good(solid, full=FULL_CHECK):
             return solid
-    error = None
+    if w.N == 1:        # the split path would repeat the same cut of the one tooth
+        raise RuntimeError(f"wheel {j}: could not build a valid solid ({error or 'invalid'})")
     WHEEL_METHOD[j] = "split"
     for seam in (0.0, 0.37 * 2 * math.pi / w.N):
         try:
