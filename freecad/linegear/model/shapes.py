@@ -540,7 +540,7 @@ def _build_wheel_split(params: PairParameters, j: int, seam=0.0) -> Part.Shape:
     return Part.Solid(Part.Shell(_outer_faces(kept)))
 
 
-FULL_CHECK = False     # True: BRepCheck the whole wheel (the tooth and its space are always checked)
+FULL_CHECK = False     # True: BRepCheck the whole wheel (tooth and space are always checked)
 
 
 def _good(solid, full=True):
