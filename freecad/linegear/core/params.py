@@ -276,7 +276,8 @@ class PairParameters:
     def ring_radius_min(self, j: int) -> float:
         """Smallest radius of the tooth ring: the teeth from top to root over the meshing range
         extended by the margin along the generatrix (per unit t it moves by n·(sin θ, −cos θ)
-        in the axial half-plane; the root is the top moved by the depth along −(cos θ, sin θ))."""
+        in the axial half-plane; the root is the top moved by the depth along
+        −(cos θ, sin θ))."""
         w = self.wheel(j)
         st, ct = math.sin(w.theta), math.cos(w.theta)
         mp = w.m_prime(np.array([w.t_start, w.t_end]))
