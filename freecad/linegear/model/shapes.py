@@ -418,14 +418,14 @@ def tooth_azimuth_span(params: PairParameters, j: int) -> Tuple[float, float]:
     return float(min(a.min() for a in az)), float(max(a.max() for a in az))
 
 
-def _seam_azimuth(params: PairParameters, j: int) -> float:
+def _seam_azimuth(lo: float, hi: float) -> float:
     """Azimuth for the seam of the revolved blank: where it splits tooth 0 least.
 
     The seam of the ring's faces of revolution splits every face of the tooth it crosses (the
     copies inherit the split), and a crossing near a tooth end leaves sliver faces.  A tooth
     within a turn: the seam goes into the middle of the gap and crosses nothing; a tooth of up
-    to two turns is crossed once, at its middle, where every azimuth is covered only once."""
-    lo, hi = tooth_azimuth_span(params, j)
+    to two turns is crossed once, at its middle, where every azimuth is covered only once.
+    [lo, hi]: ``tooth_azimuth_span``."""
     middle = 0.5 * (lo + hi)
     return middle + math.pi if hi - lo < 2 * math.pi - 0.1 else middle
 
@@ -558,8 +558,8 @@ def build_wheel(params: PairParameters, j: int) -> Part.Shape:
     # OCC's general fuse occasionally misses part of the intersection of a long helicoidal
     # flank with a face of revolution: then retry with the seam elsewhere and with each flank
     # cut into pieces along its length (about one per half turn of the tooth)
-    base = _seam_azimuth(params, j)
     lo, hi = tooth_azimuth_span(params, j)
+    base = _seam_azimuth(lo, hi)
     pieces = max(2, math.ceil((hi - lo) / math.pi))
     other = base + 0.37 * 2 * math.pi / w.N
     attempts = [(base, 1), (other, 1), (base, pieces), (other, pieces + 1)]
