@@ -29,6 +29,28 @@ def _params(stem, **changes):
 # ---------------------------------------------------------------------------------------------
 # core: generated flanks
 # ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("stem", ["table1_no2", "table1_no3", "intersecting_120deg"])
+def test_driving_flank_partials_are_the_difference_quotients(stem):
+    """The analytic ∂P/∂t and ∂P/∂δ of the (continued) driving flank that the swept-boundary
+    Newton uses, against central differences (h = 1e-6: truncation about 1e-9 mm): within
+    1e-7 mm/rad relative to the largest, on the arc and on the continuation beyond the tip."""
+    from freecad.linegear.core import conjugate as CJ
+    p = _params(stem)
+    rng = np.random.default_rng(7)
+    t = rng.uniform(p.t1s, p.t1e, 200)
+    d = rng.uniform(math.pi - 0.5, p.tip_delta + 0.4, 200)
+    h = 1e-6
+    for which in (1, 2):
+        _P, T, D = CJ.driving_profile_point(p, which, t, d, with_dd=True)
+        Tn = (CJ.driving_profile_point(p, which, t + h, d)
+              - CJ.driving_profile_point(p, which, t - h, d)) / (2 * h)
+        Dn = (CJ.driving_profile_point(p, which, t, d + h)
+              - CJ.driving_profile_point(p, which, t, d - h)) / (2 * h)
+        smooth = np.abs(d - p.tip_delta) > 2 * h          # δ's derivative jumps at the tip
+        assert np.abs(T - Tn).max() <= 1e-7 * np.abs(T).max(), (stem, which)
+        assert np.abs(D - Dn)[smooth].max() <= 1e-7 * np.abs(D).max(), (stem, which)
+
+
 def test_contact_instant_solves_the_equation_of_meshing():
     """At the returned driving angle the driving flank point's normal is perpendicular to the
     relative velocity v12 = ez × P + (1/i)·u2 × (P − O2) (to 1e-9 mm/rad)."""

@@ -39,6 +39,7 @@ from .geometry import flank_surface, rot_z
 from .params import PairParameters
 
 FD_STEP = 1e-6          # finite-difference step in t and δ for the flank normals
+NEWTON_TOL = 1e-12     # rad and mm: a Newton point this close to its target has converged
 MODE_GAP = 0.02         # mm: lower local extremes of the instant scan refined within this
 
 
@@ -55,7 +56,8 @@ def driving_profile_point(p: PairParameters, which: int, t, delta, with_dd: bool
     (δ > δ_tip) its tangent continuation (a straight line tangent to the arc at the tip edge,
     arc length r per unit δ).  The continuation is virtual: it generates the driven flank below
     the depth the driving tip reaches, so that the driven tooth clears everything the real
-    tooth (which lies inside the virtual one) sweeps.  ``with_dd``: also ∂/∂δ (analytic)."""
+    tooth (which lies inside the virtual one) sweeps.  ``with_dd``: also (∂/∂t, ∂/∂δ), both
+    analytic."""
     w = p.driving
     r, phi = p.r, p.profile_angle
     t, delta = np.broadcast_arrays(np.asarray(t, float), np.asarray(delta, float))
@@ -88,9 +90,21 @@ def driving_profile_point(p: PairParameters, which: int, t, delta, with_dd: bool
     b_x = r * np.where(on, np.cos(dc), math.cos(d_tip))
     b_k = -sgn * r * np.where(on, np.sin(dc), math.sin(d_tip))
     D = np.stack([b_x * xx + b_k * kx, b_x * xy + b_k * ky, b_x * xz + b_k * kz], axis=-1)
+    # ∂/∂t: the frame turns with t (g, c, x of §3), m' = n·sin θ, v' = m'·m/v
+    dmp = w.n * st
+    dv = dmp * mp / v
+    dgx, dgy = -k * st * sin_t, st * cos_t
+    dcx, dcy = -k * cos_t, -sin_t
+    dkx = (w.n * dcx - dmp * gx - mp * dgx) / v - kx * dv / v
+    dky = (w.n * dcy - dmp * gy - mp * dgy) / v - ky * dv / v
+    dkz = (-dmp * gz) / v - kz * dv / v
+    T = np.stack([k * (dmp * cos_t - mp * sin_t) + a_x * k * ct * sin_t + a_k * dkx,
+                  dmp * sin_t + mp * cos_t - a_x * ct * cos_t + a_k * dky,
+                  -w.n * ct + a_k * dkz], axis=-1)
     if which == 2:
         D = D @ _SECOND(p).T
-    return P, D
+        T = T @ _SECOND(p).T
+    return P, T, D
 
 
 def _SECOND(p):
@@ -217,19 +231,26 @@ def halfplane_point(w, theta, u, h):
 
 
 def _placed_in_driven(p, which, phi, t, delta, with_dd=False):
+    """Driving flank point (t, δ) placed at the instant φ, in the driven curve frame (driven
+    turned by −φ/i): its components (x, y, z); ``with_dd`` also those of ∂/∂t and ∂/∂δ.
+    Component arrays, not stacked vectors: this runs inside every Newton step."""
     out = driving_profile_point(p, which, t, delta, with_dd)
-    P_l, D_l = out if with_dd else (out, None)
+    f2 = driven_frame(p)
+    R, O = f2.rotation, f2.origin
     c, s = np.cos(phi), np.sin(phi)
-
-    def turn(v):
-        return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1],
-                         v[..., 2]], axis=-1)
-    q = to_driven(p, turn(P_l), phi)
-    if not with_dd:
-        return q
-    # the map is affine: ∂q/∂δ is the turned direction without the translation
-    dq = to_driven(p, turn(D_l) + driven_frame(p).origin, phi)
-    return q, dq
+    c2, s2 = np.cos(phi / p.i), np.sin(phi / p.i)
+    parts = []
+    for m, v in enumerate(out if with_dd else (out,)):
+        x = c * v[..., 0] - s * v[..., 1]              # Rz(φ)
+        y = s * v[..., 0] + c * v[..., 1]
+        z = v[..., 2]
+        if m == 0:                # the map is affine: directions without the translation
+            x, y, z = x - O[0], y - O[1], z - O[2]
+        lx = R[0, 0] * x + R[1, 0] * y + R[2, 0] * z    # F2ᵀ(·)
+        ly = R[0, 1] * x + R[1, 1] * y + R[2, 1] * z
+        lz = R[0, 2] * x + R[1, 2] * y + R[2, 2] * z
+        parts.append((c2 * lx - s2 * ly, s2 * lx + c2 * ly, lz))   # Rz(+φ/i)
+    return parts
 
 
 def _wrap(a):
@@ -262,40 +283,55 @@ def _delta_guess(p, h):
 
 def _solve_on_flank(p, which, phi, theta, h, t, d, iters=6):
     """Point of the driving flank ``which`` (placed at the instants φ) with driven azimuth θ
-    and driven height h: 2-D Newton in (t, δ) from (t, d).  Returns u, t, δ and a flag."""
-    eps = 1e-6
+    and driven height h: 2-D Newton in (t, δ) from (t, d), at most ``iters`` steps; a point
+    stops once its residual is below NEWTON_TOL (most converge in two or three steps from a
+    neighbour's solution, so the rest iterate alone).  Returns u, t, δ and a flag."""
     w2 = p.driven
     st2, ct2 = math.sin(w2.theta), math.cos(w2.theta)
+    shape = np.broadcast(phi, theta, h, t, d).shape
+    phi, theta, h = (np.broadcast_to(np.asarray(x, float), shape).ravel() for x in (phi, theta, h))
+    t, d = (np.array(np.broadcast_to(np.asarray(x, float), shape)).ravel() for x in (t, d))
+    a_out, b_out, u_out = (np.full(t.size, np.nan) for _ in range(3))
 
-    def resid(tt, dd, deriv):
-        out = _placed_in_driven(p, which, phi, tt, dd, deriv)
-        q, dq = out if deriv else (out, None)
-        x, y, z = q[..., 0], q[..., 1], q[..., 2]
+    def resid(k, tt, dd, deriv):
+        out = _placed_in_driven(p, which, phi[k], tt, dd, deriv)
+        x, y, z = out[0]
         rho = np.hypot(x, y)
         u = (rho - w2.m) * st2 - z * ct2
         hh = (rho - w2.m) * ct2 + z * st2
-        a = _wrap(np.arctan2(y, x) - theta)
+        a = _wrap(np.arctan2(y, x) - theta[k])
         if not deriv:
-            return a, hh - h, u, None
-        # ∂(azimuth, height)/∂δ from ∂q/∂δ
-        da = (x * dq[..., 1] - y * dq[..., 0]) / (rho * rho)
-        dh = ct2 * (x * dq[..., 0] + y * dq[..., 1]) / rho + st2 * dq[..., 2]
-        return a, hh - h, u, (da, dh)
-    for _ in range(iters):
-        a0, b0, _u, (j12, j22) = resid(t, d, True)
-        at, bt, _, _ = resid(t + eps, d, False)
-        j11, j21 = _wrap(at - a0) / eps, (bt - b0) / eps
+            return a, hh - h[k], u, None
+        # ∂(azimuth, height)/∂(t, δ) from ∂q/∂t, ∂q/∂δ
+        jac = []
+        for qx, qy, qz in out[1:]:
+            jac.append((x * qy - y * qx) / (rho * rho))
+            jac.append(ct2 * (x * qx + y * qy) / rho + st2 * qz)
+        return a, hh - h[k], u, jac
+    act = np.arange(t.size)
+    for it in range(iters + 1):
+        last = it == iters
+        a0, b0, u, jac = resid(act, t[act], d[act], not last)
+        done = (np.abs(a0) < NEWTON_TOL) & (np.abs(b0) < NEWTON_TOL) if not last \
+            else np.ones(act.size, bool)
+        k = act[done]
+        a_out[k], b_out[k], u_out[k] = a0[done], b0[done], u[done]
+        if last or done.all():
+            break
+        go = ~done
+        act, a0, b0 = act[go], a0[go], b0[go]
+        j11, j21, j12, j22 = (j[go] for j in jac)
         det = j11 * j22 - j12 * j21
         ok = np.abs(det) > 1e-14
         det = np.where(ok, det, 1.0)
         dt = np.where(ok, -(j22 * a0 - j12 * b0) / det, 0.0)
         dd = np.where(ok, -(-j21 * a0 + j11 * b0) / det, 0.0)
-        t = t + np.clip(dt, -0.3, 0.3)
-        d = d + np.clip(dd, -0.3, 0.3)
-    a0, b0, u, _ = resid(t, d, False)
+        t[act] += np.clip(dt, -0.3, 0.3)
+        d[act] += np.clip(dd, -0.3, 0.3)
     lo, hi = generating_deltas(p)
-    good = (np.abs(a0) < 1e-9) & (np.abs(b0) < 1e-9) & (d >= lo - 1e-9) & (d <= hi + 1e-9)
-    return np.where(good, u, np.nan), t, d, good
+    good = (np.abs(a_out) < 1e-9) & (np.abs(b_out) < 1e-9) & (d >= lo - 1e-9) & (d <= hi + 1e-9)
+    u_out = np.where(good, u_out, np.nan)
+    return u_out.reshape(shape), t.reshape(shape), d.reshape(shape), good.reshape(shape)
 
 
 def _instant_scan(p, which, th, hh, phis, iters=7, guess=None, with_td=False):
@@ -447,17 +483,18 @@ def swept_near(p: PairParameters, which: int, th, hh, centres, half: float = 0.0
         for k in range(c):
             near = np.abs(centres[..., c] - centres[..., k]) < 0.5 * half
             centres[..., c] = np.where(near, np.nan, centres[..., c])
-    for c in range(centres.shape[-1]):
-        centre = centres[..., c]
-        have = np.isfinite(centre)
-        if not have.any():
-            continue
-        b, i_ = _best_instant(p, which, th[have], hh[have], centre[have], half, 9, 3)
-        sub_b, sub_i = np.full(th.shape, -np.inf), np.full(th.shape, np.nan)
-        sub_b[have], sub_i[have] = b, i_
-        take = have & (sub_b > best)
-        best = np.where(take, sub_b, best)
-        inst = np.where(take, sub_i, inst)
+    # every (point, instant) pair refined in one call, the best kept per point
+    have = np.isfinite(centres)
+    if have.any():
+        point = np.broadcast_to(np.arange(th.size).reshape(th.shape)[..., None],
+                                centres.shape)[have]
+        b, i_ = _best_instant(p, which, th.ravel()[point], hh.ravel()[point], centres[have],
+                              half, 9, 3)
+        flat_b, flat_i = best.ravel(), inst.ravel()
+        order = np.argsort(b, kind="stable")     # ascending: the best written last
+        flat_b[point[order]] = b[order]
+        flat_i[point[order]] = i_[order]
+        best, inst = flat_b.reshape(th.shape), flat_i.reshape(th.shape)
     U = np.where(np.isfinite(best), sign * best, np.nan)
     return U, inst
 

@@ -310,6 +310,12 @@ def _node_parameters(surf, grid):
     passes through every node and a tensor-product interpolation gives all nodes of a row one
     u (of a column one v), so projecting one node per row and per column finds them."""
     J, L = grid.shape[:2]
+    # OCC's interpolation puts a knot at every node's parameter (measured: equal to 1e-14 on
+    # the examples' flanks); projecting a node costs about 1 ms, so the knots serve when there
+    # is one per node
+    ku, kv = surf.getUKnots(), surf.getVKnots()
+    if len(ku) == J and len(kv) == L:
+        return np.array(ku, float), np.array(kv, float)
     us = [surf.parameter(V(*grid[j, L // 2]))[0] for j in range(J)]
     vs = [surf.parameter(V(*grid[J // 2, l]))[1] for l in range(L)]
     return np.array(us), np.array(vs)
