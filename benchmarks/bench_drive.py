@@ -17,7 +17,6 @@ targets:
 """
 import argparse
 import glob
-import math
 import os
 import sys
 import time
@@ -29,11 +28,9 @@ sys.path.append(os.environ.get("PATH_TO_FREECAD_LIBDIR", "/usr/lib/freecad-pytho
 
 import FreeCAD  # noqa: E402,F401
 import Part  # noqa: E402,F401
-import numpy as np  # noqa: E402
 
 from freecad.linegear.core import from_design, load_design  # noqa: E402
 from freecad.linegear.core import optimize as opt  # noqa: E402
-from freecad.linegear.core import sliding as sl  # noqa: E402
 from freecad.linegear.model import drive as dr  # noqa: E402
 from freecad.linegear.model import shapes  # noqa: E402
 
@@ -60,20 +57,18 @@ def zero_sliding_pairs():
     return out
 
 
-def contact_near_zero_sliding(p, res, limit=0.005):
-    """Largest contact offset from the analytic meshing point over the positions whose carried
-    contact lies where |σ| ≤ limit (None if none)."""
+def contact_near_zero_sliding(res, limit=0.005):
+    """Largest distance from the analytic meshing point to the touch (measured on the B-rep,
+    ``model.drive``'s exact contact) over the positions and senses whose carrying meshing
+    point lies where |σ| ≤ limit: per position the meshing point nearest its touch (other
+    tooth pairs of a contact ratio > 1 rest a fraction of a µm apart).  None if none."""
     worst = None
     for r in res["rows"]:
         for name in ("forward", "reverse"):
-            c = r[f"contact_{name}"]
-            if c.get("offset") is None:
-                continue
-            t = r["phi"] - (0.0 if name == "forward" else p.phi1FR)
-            t = p.t1s + (t - p.t1s) % (2 * math.pi / p.N1)
-            s1, s2 = sl.sliding_rates(p, np.array([t]))
-            if max(abs(float(s1[0])), abs(float(s2[0]))) <= limit:
-                worst = c["offset"] if worst is None else max(worst, c["offset"])
+            found = [e["offset_mm"] for e in r[f"contact_{name}"].get("places", [])
+                     if "offset_mm" in e and e["sigma"] <= limit]
+            if found:
+                worst = min(found) if worst is None else max(worst, min(found))
     return worst
 
 
@@ -102,7 +97,7 @@ def main():
         build = time.perf_counter() - t0
         res = dr.drive(p, args.steps, wheels=wheels, confirm=True)
         f, r = res["forward"], res["reverse"]
-        near = contact_near_zero_sliding(p, res)
+        near = contact_near_zero_sliding(res)
 
         def pct(v):
             return "-" if v is None else f"{100 * v:.4f} %"
@@ -117,9 +112,9 @@ def main():
               f"largest {pct(f['max_rel_error'])}; reverse: mean {r['mean']:.6f}, "
               f"{pct(r['mean_rel_error'])}, {pct(r['max_rel_error'])}")
         off = res["contact_offset_max"]
-        print(f"  contact from the meshing point: ≤ {1e3 * (off['forward'] or 0):.1f} µm "
-              f"forward, ≤ {1e3 * (off['reverse'] or 0):.1f} µm reverse; where |σ| ≤ 0.005: "
-              + ("-" if near is None else f"≤ {1e3 * near:.1f} µm"))
+        print(f"  contact from the meshing point (B-rep): ≤ {1e3 * (off['forward'] or 0):.2f} µm "
+              f"forward, ≤ {1e3 * (off['reverse'] or 0):.2f} µm reverse; where |σ| ≤ 0.005: "
+              + ("-" if near is None else f"≤ {1e3 * near:.2f} µm"))
         d = res["confirm"]["drive_test"]
         print(f"  B-rep drive test ±{d['turn']:.4f} rad: {d['volume_ahead']:.3g} / "
               f"{d['volume_behind']:.3g} mm³")

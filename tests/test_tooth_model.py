@@ -252,8 +252,36 @@ def test_drive_simulation_on_a_sphere_in_a_slot(fc):
         got = sim.rest_angles(phi)
         assert got["max"] == pytest.approx(want_max, abs=2e-6), phi
         assert got["min"] == pytest.approx(want_min, abs=2e-6), phi
+        if phi == 0.0:
+            _walk_reaches_the_touch(sim, phi, got["max"], c1, rho)
         assert got["max"] - got["min"] == pytest.approx(alpha2 - alpha1
                                                         - 2 * math.asin(rho / Rx), abs=4e-6)
+
+
+def _walk_reaches_the_touch(sim, phi, delta, centre, rho, level=1e-4):
+    """The exact contact measure's walk on a face (drive.DriveSimulator._walk_to_touch): the
+    sphere rests on the slot wall at the foot T of its centre on the wall; from a wall point
+    0.3 mm from T the walk down the gap's gradient stops where the gap first reaches
+    ``level``: at √(2ρ·level + level²) from T (12.65 µm for ρ = 0.8 mm and 0.1 µm), to
+    0.3 µm."""
+    R, c = sim.driven_to_driving(phi, delta)
+    xs = R.T @ (np.asarray(centre) - c)               # sphere centre, driven frame
+    from freecad.linegear.model.drive import _fv, _vec
+    planes = [f for f in sim.wheels[2].Faces if f.Surface.__class__.__name__ == "Plane"]
+    face = min(planes, key=lambda f: f.distToShape(__import__("Part").Vertex(_fv(xs)))[0])
+    uv = face.Surface.parameter(_fv(xs))
+    T = _vec(face.Surface.value(*uv))
+    assert np.linalg.norm(xs - T) == pytest.approx(rho, abs=2e-5)     # it rests on this wall
+    radial = np.array([T[0], T[1], 0.0]) / math.hypot(T[0], T[1])
+    start = T + 0.3 * radial
+    uv0 = face.Surface.parameter(_fv(start))
+    gap0, _x = sim._gap(R, c, face, np.array(uv0))
+    assert gap0 == pytest.approx(math.sqrt(rho ** 2 + 0.09) - rho, abs=1e-6)
+    got = sim._walk_to_touch(R, c, face, np.array(uv0), gap0, level)
+    assert got is not None
+    want = math.sqrt(2 * rho * level + level ** 2)
+    assert np.linalg.norm(got - T) == pytest.approx(want, abs=3e-4)
+    assert np.dot(got - T, radial) > 0                # on the start's side of T
 
 
 @pytest.fixture(scope="module")
@@ -278,6 +306,23 @@ def test_table1_no2_drives_both_ways(no2_drive):
         assert r[sense]["mean_rel_error"] <= 1e-4, (sense, r[sense])
     d = r["confirm"]["drive_test"]
     assert d["volume_ahead"] > 1e-3 and d["volume_behind"] > 1e-3
+
+
+def test_table1_no2_touches_at_the_meshing_point(no2_drive):
+    """Issue 12's contact target, on the B-rep: at every position and in both senses the
+    touch lies within 10 µm of an analytic meshing point of the carrying flank pair (No. 2:
+    |σ| ≤ 0.0044 everywhere); there the driven flank passes within 1 µm of the meshing point
+    and the gap to the driving flank is below 1 µm."""
+    for row in no2_drive["rows"]:
+        for sense in ("forward", "reverse"):
+            c = row[f"contact_{sense}"]
+            places = [e for e in c["places"] if "offset_mm" in e]
+            assert places, (row["phi"], sense, c)
+            best = min(places, key=lambda e: e["offset_mm"])
+            assert best["sigma"] <= 0.005
+            assert best["offset_mm"] <= 0.010, (row["phi"], sense, best)
+            assert best["foot_mm"] <= 1e-3 and abs(best["gap_at_foot_mm"]) <= 1e-3, best
+            assert c["offset"] == best["offset_mm"]
 
 
 def test_predicted_recording_analyses_to_the_design_ratio(no2_drive, tmp_path):

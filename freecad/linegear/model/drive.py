@@ -482,9 +482,11 @@ class DriveSimulator:
             "penetration": float(pen.max()) if pen.size else 0.0,
         }
         for key, name in (("max", "forward"), ("min", "reverse")):
-            row[f"contact_{name}"] = self._contact(phi, r[f"state_{key}"],
-                                                   1 if key == "max" else 2,
-                                                   rate_sign=-1 if key == "max" else +1)
+            curve, sign = (1, -1) if key == "max" else (2, +1)
+            c = self._contact(phi, r[f"state_{key}"], curve, rate_sign=sign)
+            if r[key] is not None and c.get("points"):
+                c.update(self._contact_exact(phi, r[key], r[f"state_{key}"], curve, sign))
+            row[f"contact_{name}"] = c
         row["seconds"] = time.perf_counter() - t0
         return row
 
@@ -504,7 +506,136 @@ class DriveSimulator:
         dist = np.linalg.norm(x[:, None, :] - places[None, :, :], axis=2)   # (points, places)
         per_place = dist.min(axis=0)
         return {"points": int(touch.sum()), "offset_per_place": [float(v) for v in per_place],
-                "offset": float(per_place.min()), "sd_min": float(st["sd"].min())}
+                "offset": float(per_place.min()), "offset_sampled": float(per_place.min()),
+                "sd_min": float(st["sd"].min())}
+
+    def _gap(self, R, c, face, uv):
+        """Exact signed distance to the driving solid of the driven face's point at (u, v)
+        (driven frame → driving frame by R, c), and that point (driven frame)."""
+        x2 = _vec(face.Surface.value(float(uv[0]), float(uv[1])))
+        q = R @ x2 + c
+        _d, near = self.s1.tree.query(q)
+        sd, _n = self._exact(q[None, :], np.array([near]))
+        return float(sd[0]), x2
+
+    def _contact_exact(self, phi, delta, st, curve, rate_sign):
+        """Where the touch lies, measured on the B-rep rather than among the samples: for every
+        analytic meshing point M of the carrying flank pair, the driven flank's point nearest
+        to M (its foot) and the gap there to the driving solid; where the gap exceeds the
+        touch level (the rest's least signed distance + TOUCH_TOL), a walk from the foot down
+        the gap's gradient on the face to the first point at that level.  The offset is the
+        distance from M to that touching point: the distance from M to the contact, at most
+        (exactly, when the foot itself touches)."""
+        p = self.params
+        touch = (st["sd"] <= st["sd"].min() + CONTACT_TOL) & \
+            (rate_sign * st["rate"] > self.carry_rate)
+        faces = sorted({int(k) for k in self.s2.face[st["index"][touch]]})
+        level = max(float(st["sd"].min()), -TOUCH_TOL) + TOUCH_TOL
+        R, c = self.driven_to_driving(phi, delta)
+        d1 = asm.driving_placement(p, phi)
+        places = [(t, pt) for (cv, _k, t, pt) in asm.contact_places(p, phi) if cv == curve]
+        out = []
+        for t, M in places:
+            m2 = R.T @ (d1.rotation.T @ (np.asarray(M) - d1.origin) - c)   # driven frame
+            best = None
+            for k in faces:
+                face = self.s2.faces[k]
+                uv = face.Surface.parameter(_fv(m2))
+                if not face.isPartOfDomain(*uv):
+                    continue
+                foot = _vec(face.Surface.value(*uv))
+                if best is None or np.linalg.norm(foot - m2) < best[0]:
+                    best = (float(np.linalg.norm(foot - m2)), face, np.array(uv, float))
+            s1, s2 = sl.sliding_rates(p, np.array([t]))
+            entry = {"t": float(t), "sigma": float(max(abs(s1[0]), abs(s2[0])))}
+            if best is None:
+                out.append(entry)
+                continue
+            dist, face, uv = best
+            gap, x = self._gap(R, c, face, uv)
+            entry.update(foot_mm=dist, gap_at_foot_mm=gap)
+            point = x if gap <= level else self._walk_to_touch(R, c, face, uv, gap, level)
+            if point is not None:
+                entry["offset_mm"] = float(np.linalg.norm(point - m2))
+            out.append(entry)
+        found = [e["offset_mm"] for e in out if "offset_mm" in e]
+        return {"places": out, "offset": min(found) if found else None,
+                "touch_level_mm": level}
+
+    def _walk_to_touch(self, R, c, face, uv, gap0, level, reach=0.5, turns=3):
+        """From (u, v) down the gap's gradient on the face to the first point whose gap is at
+        most ``level``: steps doubling from 2 µm (up to ``reach`` mm) until the gap reaches
+        the level or rises again, a rise bracketing the line's least gap (golden section to
+        0.1 µm), from which the walk turns down the gradient there (``turns`` times); the
+        crossing is bisected to 0.1 µm.  Its driven-frame point, or None."""
+        def at(s):
+            return self._gap(R, c, face, uv + s * step)
+        for _ in range(turns):
+            step = self._descent(R, c, face, uv)
+            if step is None:
+                return None
+            lo, prev, s, g_prev = 0.0, 0.0, 0.002, gap0
+            hit, g1, g2, x1, x2 = None, gap0, gap0, 0.0, 0.0
+            while True:
+                g = at(s)[0]
+                if g <= level:
+                    hit = (lo, s)
+                    break
+                if g > g_prev:                       # the least gap lies in [prev, s]
+                    a, b = prev, s
+                    r = 0.5 * (math.sqrt(5.0) - 1.0)
+                    x1, x2 = b - r * (b - a), a + r * (b - a)
+                    g1, g2 = at(x1)[0], at(x2)[0]
+                    while b - a > 1e-4:
+                        if g1 <= level or g2 <= level:
+                            break
+                        if g1 < g2:
+                            b, x2, g2 = x2, x1, g1
+                            x1 = b - r * (b - a)
+                            g1 = at(x1)[0]
+                        else:
+                            a, x1, g1 = x1, x2, g2
+                            x2 = a + r * (b - a)
+                            g2 = at(x2)[0]
+                    if min(g1, g2) <= level:
+                        x = x1 if g1 <= level else x2
+                        hit = (lo if lo < x else prev, x)     # above the level, at the level
+                    break
+                if s >= reach:
+                    break
+                prev, lo, g_prev, s = lo, s, g, min(2 * s, reach)
+            if hit is not None:
+                lo, hi = hit
+                while hi - lo > 1e-4:
+                    mid = 0.5 * (lo + hi)
+                    if at(mid)[0] <= level:
+                        hi = mid
+                    else:
+                        lo = mid
+                return at(hi)[1]
+            if g <= g_prev:                          # still falling at the reach
+                return None
+            # the line's least gap is above the level: turn down the gradient from there
+            s_min = x1 if g1 < g2 else x2
+            uv, gap0 = uv + s_min * step, min(g1, g2)
+        return None
+
+    def _descent(self, R, c, face, uv):
+        """Unit steepest-descent direction of the gap on the face at (u, v), as a (u, v) step
+        per mm (central differences 1 µm apart), or None where the gap is flat."""
+        S = face.Surface
+        u0, v0 = float(uv[0]), float(uv[1])
+        J = np.array([_vec(S.getDN(u0, v0, 1, 0)), _vec(S.getDN(u0, v0, 0, 1))]).T   # 3 × 2
+        h = 1e-3
+        grad = np.zeros(2)
+        for a in range(2):
+            e = np.zeros(2)
+            e[a] = h / max(np.linalg.norm(J[:, a]), 1e-12)
+            grad[a] = (self._gap(R, c, face, uv + e)[0] - self._gap(R, c, face, uv - e)[0]) \
+                / (2 * e[a])
+        step = -np.linalg.solve(J.T @ J, grad)
+        length = np.linalg.norm(J @ step)
+        return None if length < 1e-15 else step / length
 
     def boolean_common(self, phi: float, delta: float = 0.0) -> float:
         """OCC boolean common of the placed solids [mm³] (the B-rep confirmation)."""
