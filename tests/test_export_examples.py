@@ -141,9 +141,17 @@ def test_step_reads_back_with_the_same_volume(exported_examples, stem):
         vols.append(v)
     a = Part.read(os.path.join(d, "assembly.step"))
     assert a.isValid() and len(a.Solids) == 2
-    # 1e-5 but for OCC's integration of the re-read generated flanks (1.41e-5 on No. 1's
-    # driven wheel, whose faces were found identical above)
-    assert sorted(s.Volume for s in a.Solids) == pytest.approx(sorted(vols), rel=2e-5)
+    # the volumes within 2e-5, or — where OCC's integration over the re-read generated
+    # flanks' boundary curves differs more (2.9e-5 on the 120° example's driven wheel with
+    # the 30 × 13 flank grid) — the re-read faces within 0.1 µm of the exported ones both ways
+    for s in a.Solids:
+        k = int(np.argmin([abs(s.Volume - v) for v in vols]))
+        if abs(s.Volume - vols[k]) > 2e-5 * vols[k]:
+            b = Part.read(os.path.join(d, f"{('driving', 'driven')[k]}.brep"))
+            dev = ex.step_deviation(s, b)
+            assert dev <= ex.STEP_DEVIATION, (k, s.Volume, vols[k], dev)
+            over.append(f"assembly, {('driving', 'driven')[k]}: |ΔV|/V = "
+                        f"{abs(s.Volume - vols[k]) / vols[k]:.3g}; faces within {dev:.2g} mm")
     if over:
         pytest.xfail("STEP volume beyond 1e-6 relative, within the model's edge tolerance: "
                      + "; ".join(over))

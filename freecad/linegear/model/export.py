@@ -620,9 +620,9 @@ def _write_wheel_stl(job: _Export, name: str, shape, plan: Dict[str, Any]) -> Di
     import Mesh
     job.say(f"stl: {name} wheel, meshing ~{plan['estimated_facets']:.3g} facets at "
             f"{plan['deflection']:.3g} mm")
-    mesh = plan["mesh"] or _mesh(shape, plan["deflection"])
+    mesh, deflection, tries = closed_mesh(shape, plan, job.facet_budget, job.say, name)
     mesh, welded = weld_points(mesh)
-    job.meshes[name] = (mesh, plan["deflection"])
+    job.meshes[name] = (mesh, deflection)
     path = job.path(f"{name}.stl")
     mesh.write(path)                                         # .stl: binary STL
     # check the file as it is read back: FreeCAD's mesh checks and our own exact vertex
@@ -634,7 +634,8 @@ def _write_wheel_stl(job: _Export, name: str, shape, plan: Dict[str, Any]) -> Di
     checks["watertight"] = bool(checks["watertight"] and checks["file_boundary_edges"] == 0
                                 and checks["file_nonmanifold_edges"] == 0
                                 and checks["file_orientation_consistent"])
-    checks["linear_deflection_mm"] = plan["deflection"]
+    checks["linear_deflection_mm"] = deflection
+    checks["mesh_attempts"] = tries
     checks["estimated_facets"] = plan["estimated_facets"]
     checks["diagonal_mm"] = plan["diagonal"]
     part = f"{name} wheel" if name != "stand" else "the test stand"
@@ -682,8 +683,8 @@ def _placed_mesh(job: _Export, name: str, shape):
         plan = stl_plan(shape, job.stl_deflection, job.stl_relative, job.facet_budget, name,
                         job.say)
         job.say(f"3mf: {name}, meshing ~{plan['estimated_facets']:.3g} facets")
-        job.meshes[name] = (weld_points(plan["mesh"] or _mesh(shape, plan["deflection"]))[0],
-                            plan["deflection"])
+        mesh, deflection, _tries = closed_mesh(shape, plan, job.facet_budget, job.say, name)
+        job.meshes[name] = (weld_points(mesh)[0], deflection)
     return job.meshes[name]
 
 
@@ -812,6 +813,39 @@ def _mesh(shape, deflection: float):
     import MeshPart
     return MeshPart.meshFromShape(Shape=shape, LinearDeflection=float(deflection),
                                   AngularDeflection=STL_ANGULAR_DEFLECTION, Relative=False)
+
+
+MESH_ATTEMPTS = 4           # meshings of one solid at most (each 0.75 × finer than the last)
+MESH_REFINE = 0.75
+
+
+def closed_mesh(shape, plan: Dict[str, Any], budget: int, say=None, name: str = "wheel"):
+    """(mesh, deflection, attempts): the solid meshed at the plan's deflection, and again at
+    finer ones (× MESH_REFINE, at most MESH_ATTEMPTS meshings, within the facet budget) while
+    the mesh is not closed and in one piece.  OCC's mesher (BRepMesh) can fold a facet over
+    the edge between a generated flank and a small end face at some deflections and not at
+    others (measured on Table 1 No. 3's driven wheel with the 30 × 13 flank grid: 16
+    non-manifold edges and 17 components at 0.0067 mm and 0.02 mm, closed at 0.005 mm); the
+    file's own checks still decide whether the STL is watertight."""
+    deflection = plan["deflection"]
+    mesh = plan["mesh"] or _mesh(shape, deflection)
+    tries = 1
+    while tries < MESH_ATTEMPTS and not _closed(mesh):
+        finer = deflection * MESH_REFINE
+        if plan["estimated_facets"] * plan["deflection"] / finer > budget:
+            break
+        if say:
+            say(f"stl: {name} wheel, the mesh at {deflection:.3g} mm is not closed: "
+                f"meshing again at {finer:.3g} mm")
+        deflection, tries = finer, tries + 1
+        mesh = _mesh(shape, deflection)
+    return mesh, deflection, tries
+
+
+def _closed(mesh) -> bool:
+    use = mesh_edge_use(mesh)
+    return (use["boundary_edges"] == 0 and use["nonmanifold_edges"] == 0
+            and mesh.countComponents() == 1)
 
 
 def stl_plan(shape, deflection: Optional[float], relative: float, budget: int,
@@ -1009,6 +1043,7 @@ _STL_WHEEL = {"type": "object",
                              "watertight": {"type": "boolean"},
                              "linear_deflection_mm": {"type": "number", "minimum": 0},
                              "estimated_facets": {"type": "integer", "minimum": 0},
+                             "mesh_attempts": {"type": "integer", "minimum": 1},
                              "diagonal_mm": {"type": "number", "minimum": 0}}}
 _FILE = {"type": "object", "required": ["name", "format", "content", "bytes", "sha256"],
          "properties": {"name": {"type": "string"},

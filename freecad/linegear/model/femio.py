@@ -33,7 +33,7 @@ import os
 import re
 import shutil
 import subprocess
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Dict, Optional, Sequence
 
 import numpy as np
@@ -153,6 +153,28 @@ def run_gmsh(geo: str, timeout: float = 600.0) -> str:
     if r.returncode != 0 or errors:
         raise FemError("Gmsh failed: " + ("; ".join(errors[-3:]) or f"exit code {r.returncode}"))
     return r.stdout
+
+
+GMSH_RETRY_SCALES = (1.0, 0.95, 1.05)    # fine element size × these, tried in turn
+
+
+def mesh_with_retries(geo: str, brep: str, groups, size: SizeField, msh: str) -> int:
+    """Write and run the Gmsh script; where Gmsh's high-order optimisation fails (curved
+    second-order tetrahedra it cannot untangle: Table 1 No. 2's driven sector with the
+    30 × 13 generated flank grid, 2 elements with a negative Jacobian at the default size,
+    none at 0.95 × or 1.05 × it), mesh again with the fine size scaled by
+    GMSH_RETRY_SCALES.  Returns the number of meshings; FemError with the last failure."""
+    error = None
+    for n, scale in enumerate(GMSH_RETRY_SCALES, 1):
+        write_geo(geo, brep, groups, replace(size, fine=size.fine * scale), msh, threads=1)
+        try:
+            run_gmsh(geo)
+            return n
+        except FemError as e:
+            if "Gmsh failed" not in str(e):
+                raise                       # not installed, timed out: no retry helps
+            error = e
+    raise error
 
 
 def read_msh(path: str) -> Mesh:
@@ -389,8 +411,7 @@ def solve(brep: str, groups: Dict[int, Sequence[int]], size: SizeField, fixed_ta
     files = {k: os.path.join(folder, f"{name}.{k}") for k in ("geo", "msh", "inp", "frd", "dat")}
     seconds = {}
     t0 = time.perf_counter()
-    write_geo(files["geo"], brep, groups, size, files["msh"], threads=1)
-    run_gmsh(files["geo"])
+    mesh_with_retries(files["geo"], brep, groups, size, files["msh"])
     mesh = read_msh(files["msh"])
     seconds["mesh"] = time.perf_counter() - t0
     if patch_tag not in mesh.tris or fixed_tag not in mesh.tris:

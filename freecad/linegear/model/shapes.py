@@ -244,10 +244,11 @@ def _cutting_flanks(params: PairParameters, j: int, kind: Optional[str] = None):
     return out
 
 
-# half-planes along the tooth, heights across it (the ring).  30×13 gives the 60° example a
-# largest instant ratio error of 0.038 % instead of 0.082 %, but then Table 1 No. 3's driven STL
-# mesh falls apart at the tooth roots (17 components; cause not yet found)
-GENERATED_GRID = (24, 11)
+# half-planes along the tooth, heights across it (the ring).  24×11 left instant ratio errors
+# of 0.27 % (120° example, reverse) from the B-spline's error between the nodes; 30×13 brings
+# them to 0.04 % at the same build time (fewer cells need the conservative push).  OCC's
+# mesher can fold a facet at No. 3's tooth ends with this grid: export.closed_mesh meshes again
+GENERATED_GRID = (30, 13)
 
 
 def generated_flank_grid(params: PairParameters, which: int, with_meta: bool = False):
