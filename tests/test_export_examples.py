@@ -90,6 +90,9 @@ def test_report_matches_schema_and_design(exported_examples, stem):
     e = sl.extrema(p)
     assert rep["sliding"]["sigma1"]["min"] == pytest.approx(e["sigma1_min"], abs=1e-12)
     assert rep["sliding"]["sigma2"]["absmax"] == pytest.approx(e["sigma2_absmax"], abs=1e-12)
+    # what the flanks are made of: the examples' driven wheels keep their generated flanks
+    assert rep["wheels"]["driving"]["flanks"] == "swept"
+    assert rep["wheels"]["driven"]["flanks"] == "generated"
     # axes in the assembly frame (docs/math.md §4)
     drv, dvn = rep["wheels"]["driving"]["axis"], rep["wheels"]["driven"]["axis"]
     assert np.allclose(drv["origin"], 0, atol=1e-12) and np.allclose(drv["direction"], [0, 0, 1])

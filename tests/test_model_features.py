@@ -55,6 +55,10 @@ def test_objects_types_and_children(pair, doc):
     a, b = model.wheels(pair)
     assert a.Shape.ShapeType == "Solid" and a.Shape.isValid()
     assert b.Shape.ShapeType == "Solid" and b.Shape.isValid()
+    # what the flanks are, read-only: the paper's sweeps on the driving wheel, generated ones
+    # on the driven (the default driven_flanks)
+    assert (a.Flanks, b.Flanks) == ("swept", "generated")
+    assert a.getEditorMode("Flanks") == ["ReadOnly"]
     assert kids["DrivenContact1"].Shape.ShapeType == "Edge"
     assert "BSpline" in type(kids["DrivenContact1"].Shape.Curve).__name__
 

@@ -426,6 +426,7 @@ def test_folded_generated_flanks_fall_back_to_the_swept_flanks_and_say_so(fc):
     assert s.isValid() and len(s.Solids) == 1 and s.Volume > 0
     assert shapes.WHEEL_METHOD[2] == "teeth, swept flanks"
     assert "fold over themselves" in shapes.FALLBACK_NOTE[2]
+    assert shapes.flanks_built(p, 2) == "swept, not generated: " + shapes.FALLBACK_NOTE[2]
     swept = shapes.build_wheel(p.replace(driven_flanks="swept"), 2)
     assert s.Volume == pytest.approx(swept.Volume, rel=1e-9)
     # the default design's generated flanks are not folded and are used
@@ -433,3 +434,4 @@ def test_folded_generated_flanks_fall_back_to_the_swept_flanks_and_say_so(fc):
     assert not shapes._folded(shapes._cutting_flanks(q, 2))
     shapes.build_wheel(q, 2)
     assert shapes.WHEEL_METHOD[2] == "teeth" and 2 not in shapes.FALLBACK_NOTE
+    assert shapes.flanks_built(q, 2) == "generated" and shapes.flanks_built(q, 1) == "swept"

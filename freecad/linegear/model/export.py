@@ -68,9 +68,12 @@ def _model():
     return model
 
 
-def build_pair_shapes(params: PairParameters, phi: float = 0.0, progress=None):
+def build_pair_shapes(params: PairParameters, phi: float = 0.0, progress=None,
+                      flanks: Optional[Dict[str, str]] = None):
     """(driving, driven) placed solids, wheel by wheel (``progress`` hears which).  A wheel
-    the model cannot build raises ExportError with the model's reason."""
+    the model cannot build raises ExportError with the model's reason.  ``flanks`` (a dict)
+    receives what each wheel's flanks were made of (shapes.flanks_built)."""
+    from . import shapes
     say = progress or (lambda stage: None)
     out = []
     for name, j in WHEELS:
@@ -79,6 +82,8 @@ def build_pair_shapes(params: PairParameters, phi: float = 0.0, progress=None):
             solid = _model().build_wheel(params, j)
         except (RuntimeError, Part.OCCError) as e:
             raise ExportError(f"{params.name}: the {name} wheel could not be built: {e}")
+        if flanks is not None:
+            flanks[name] = shapes.flanks_built(params, j)
         solid.Placement = wheel_placement(params, j, phi)
         out.append(solid)
     return tuple(out)
@@ -365,6 +370,7 @@ class _Export:
     files: list = field(default_factory=list)
     timings: Dict[str, float] = field(default_factory=dict)
     meshes: Dict[str, Any] = field(default_factory=dict)     # welded meshes (STL, 3MF)
+    flanks: Dict[str, str] = field(default_factory=dict)     # wheel -> shapes.flanks_built
     with_stand: bool = False
     stand: Any = None                    # the stand's solid (assembly frame), with_stand
     stand_layout: Any = None
@@ -523,7 +529,9 @@ def _build_solids(job: _Export):
     the stand's likewise."""
     if "fcstd" in job.formats:
         job.doc, job.pair = _pair_document(job.params, job.phi, job.say)
-        job.shapes = tuple(w.Shape.copy() for w in _model().wheels(job.pair))
+        wheels = _model().wheels(job.pair)
+        job.shapes = tuple(w.Shape.copy() for w in wheels)
+        job.flanks = {name: w.Flanks for (name, _j), w in zip(WHEELS, wheels)}
         if job.with_stand:
             from .stand import make_stand
             job.say("solids: stand")
@@ -532,7 +540,8 @@ def _build_solids(job: _Export):
             _raise_unless_recomputed(job.doc, job.params)
             job.stand = obj.Shape.copy()
     else:
-        job.shapes = tuple(build_pair_shapes(job.params, job.phi, progress=job.say))
+        job.shapes = tuple(build_pair_shapes(job.params, job.phi, progress=job.say,
+                                             flanks=job.flanks))
         if job.with_stand:
             from .stand import build_stand
             job.say("solids: stand")
@@ -575,6 +584,7 @@ def _describe_wheels(job: _Export):
             "faces": len(shape.Faces),
             "valid": bool(shape.isValid()),
             "topology": topology_defects(shape),
+            "flanks": job.flanks.get(name, ""),
         })
 
 
@@ -1005,8 +1015,9 @@ _EXTREMA = {"type": "object", "required": ["min", "min_t", "max", "max_t", "absm
 _DESIGN_DICT = design_schema()          # generated from core.params.INPUTS
 _WHEEL = {"type": "object",
           "required": ["teeth", "axis", "volume_mm3", "area_mm2", "center_of_mass", "bound_box",
-                       "faces", "valid", "topology"],
+                       "faces", "valid", "topology", "flanks"],
           "properties": {"teeth": {"type": "integer", "minimum": 1}, "axis": _AXIS,
+                         "flanks": {"type": "string"},
                          "volume_mm3": {"type": "number", "minimum": 0},
                          "area_mm2": {"type": "number", "minimum": 0},
                          "center_of_mass": _VEC3,

@@ -185,15 +185,17 @@ _SHAPE_CACHE_SIZE = 8
 
 
 def _cached_wheel(p, j, sig):
+    """(solid, what its flanks are: shapes.flanks_built) of wheel j, from the cache or built."""
     from . import shapes
     key = (j, sig)
-    solid = _SHAPE_CACHE.pop(key, None)
-    if solid is None:
+    entry = _SHAPE_CACHE.pop(key, None)
+    if entry is None:
         solid = shapes.build_wheel(p, j)
-    _SHAPE_CACHE[key] = solid                     # most recent last
+        entry = (solid, shapes.flanks_built(p, j))
+    _SHAPE_CACHE[key] = entry                     # most recent last
     while len(_SHAPE_CACHE) > _SHAPE_CACHE_SIZE:
         _SHAPE_CACHE.pop(next(iter(_SHAPE_CACHE)))
-    return solid.copy()
+    return entry[0].copy(), entry[1]
 
 
 class _PairChild(_Proxy):
@@ -259,9 +261,25 @@ class LineGearWheel(_PairChild):
 
     def __init__(self, obj, pair, j):
         super().__init__(obj, pair, j, WHEEL_ROLES[j], "parameters of the current solid (JSON)")
+        self._add_flanks(obj)
+
+    @staticmethod
+    def _add_flanks(obj):
+        if "Flanks" not in obj.PropertiesList:
+            obj.addProperty("App::PropertyString", "Flanks", "LineGear",
+                            "what the flanks of this solid are: swept (the paper's arc sweeps) "
+                            "or generated (driven wheel, by the driving teeth); a driven wheel "
+                            "that fell back to swept flanks says why")
+        obj.setEditorMode("Flanks", 1)
+
+    def migrate(self, obj, version):
+        super().migrate(obj, version)
+        self._add_flanks(obj)        # documents from before the property: set at the rebuild
 
     def build(self, obj, p, sig):
-        return _cached_wheel(p, obj.Wheel, sig)
+        solid, flanks = _cached_wheel(p, obj.Wheel, sig)
+        obj.Flanks = flanks
+        return solid
 
 
 class LineGearCurve(_PairChild):

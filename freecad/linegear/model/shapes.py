@@ -791,6 +791,15 @@ def _good(solid, full=True):
             and (not full or solid.isValid()))
 
 
+def flanks_built(params: PairParameters, j: int) -> str:
+    """What the last build of wheel j made its flanks of, in a line: "swept" (the paper's arc
+    sweeps), "generated" (driven, by the driving teeth), or "swept, not generated: <why>"
+    (the driven fallback, FALLBACK_NOTE)."""
+    if j == 2 and j in FALLBACK_NOTE:
+        return f"swept, not generated: {FALLBACK_NOTE[j]}"
+    return "generated" if j == 2 and params.driven_flanks == "generated" else "swept"
+
+
 def build_wheel(params: PairParameters, j: int) -> Part.Shape:
     """Wheel j (1 driving, 2 driven) as one closed solid in its own curve frame."""
     w = params.wheel(j)
