@@ -55,7 +55,13 @@ TOUCH_TOL = 1e-4          # mm: a driven point this close to the driving surface
 TESSELLATION = 0.01       # mm: chordal tolerance of the sample points (search only)
 VOLUME_TOL = 1e-9
 CONTACT_TOL = 1e-3        # mm: points within this of the closest one make up the contact
-DEEP = 0.01               # mm: a projected distance below −DEEP is checked by the classifier
+# mm: a projected distance below −DEEP is checked against the other nearby faces and by the
+# classifier.  A projection onto the face of the nearest sample can be inside by a few µm while
+# the point lies outside the solid (Table 1 No. 2 with backlash 0.05 mm, φ = 2.62: a driven
+# tooth corner projected onto the driving tip cone at −9.4 µm, 4.6 µm outside by the
+# classifier and distToShape; the rest was taken there, 0.15 mrad early).  A rest admits
+# TOUCH_TOL, so anything deeper than twice that is checked
+DEEP = 2e-4
 MAX_REFINE = 2e-3         # rad: largest correction of a sampled rest angle
 # a driven point whose distance to the driving solid changes by less than this fraction of the
 # flank's normal lever (mm/rad, at mid-range) per turn of the driven wheel does not carry: its contact normal points nearly
@@ -65,6 +71,7 @@ MAX_REFINE = 2e-3         # rad: largest correction of a sampled rest angle
 # turn cannot clear: counted in the interference, never taken for a rest
 CARRY_RATE = 0.2
 REFINE_BAND = 0.03        # mm: samples closer than this (coarse estimate) are refined exactly
+RESTARTS = 2              # rests measured again where nothing carrying touches at the first
 
 
 def _model():
@@ -297,11 +304,17 @@ class DriveSimulator:
                 best = (sd, n)
         if best is not None and best[0] >= -DEEP:
             return best
-        # beyond a convex edge, or deep: the nearest of these faces, and the classifier
-        f = self.s1.faces[k0]
-        d, pts, _info = f.distToShape(Part.Vertex(_fv(x)))
-        inside = self.wheels[1].isInside(_fv(x), 1e-9, True) if (best is not None or d < 1e-7) \
-            else False
+        v = Part.Vertex(_fv(x))
+        if best is None:
+            # beyond a convex edge (no face takes the foot): outside, by the distance to the
+            # nearest face, unless it lies on it
+            d, pts, _info = self.s1.faces[k0].distToShape(v)
+            inside = self.wheels[1].isInside(_fv(x), 1e-9, True) if d < 1e-7 else False
+        else:
+            # deep: the classifier decides the side; outside, the distance is the solid's
+            # (another face than these may be the nearest)
+            inside = self.wheels[1].isInside(_fv(x), 1e-9, True)
+            d, pts, _info = (self.s1.faces[k0] if inside else self.wheels[1]).distToShape(v)
         foot = _vec(pts[0][0])
         n = (x - foot) / d * (-1.0 if inside else 1.0) if d > 1e-12 else n0
         return (-d if inside else d), n
@@ -357,7 +370,10 @@ class DriveSimulator:
         u_lo, u_hi, v_lo, v_hi = face.ParameterRange
 
         def tau(x):
-            if not (u_lo <= x[0] <= u_hi and v_lo <= x[1] <= v_hi):
+            # on the face, not only on its surface: a generated flank's surface runs on
+            # beyond the tooth (its pad rows), where it touches nothing of the solid
+            if not (u_lo <= x[0] <= u_hi and v_lo <= x[1] <= v_hi) or \
+                    not face.isPartOfDomain(float(x[0]), float(x[1])):
                 return 1e3
             ql = _vec(face.Surface.value(float(x[0]), float(x[1])))
             q = R @ ql + c
@@ -430,37 +446,57 @@ class DriveSimulator:
             if d is None:
                 out[key], out[f"state_{key}"] = None, st0
                 continue
-            ref = self._refine_touch(phi, base, st_b, k, sense)
-            # the continuous minimum refines the sampled bound: it lies close to it (a far
-            # value is a minimiser that left the contact region)
-            gridded = int(self.s2.face[st_b["index"][k]]) in self.s2.gridded or \
-                int(self.s1.face[st_b["near"][k]]) in self.s1.gridded
-            if ref is not None and abs(ref - d) > (self.max_refine_grid if gridded else
-                                                   MAX_REFINE):
-                ref = None
-            step0 = d if ref is None else (min(d, ref) if sense > 0 else max(d, ref))
-            delta = base + step0
-            # check at the rest: the points predicted to come near the driving surface there
-            predicted = st_b["sd"] + st_b["rate"] * step0
-            index = st_b["index"][predicted < CONTACT_TOL + 4 * TOUCH_TOL]
-            st = st_b
-            for _ in range(4):
-                st = self.state_of(phi, delta, index)
+            for _restart in range(RESTARTS + 1):
+                delta, st = self._rest_from(phi, base, st_b, d, k, sense)
                 carrying = sense * st["rate"] < -self.carry_rate
-                if not carrying.any():
+                if (carrying & (st["sd"] <= CONTACT_TOL)).any():
                     break
-                worst = float(st["sd"][carrying].min())
-                if worst >= -TOUCH_TOL:
+                # nothing carrying touches at this rest: the bound came from a point whose
+                # distance is far from linear in δ (its nearest driving face changes on the
+                # way: a driven tooth corner passing the mate's tip cone); measured again from
+                # there, the flanks' own bound is found
+                st_n = self.state(phi, delta, self.exact_band)
+                d_n, k_n = self._pick(self._bounds(st_n), sense)
+                if d_n is None:
                     break
-                # a point still inside: move on by its linearised touch angle (a turn that
-                # large would not remove it: interference a turn cannot clear)
-                kk = np.nonzero(carrying)[0][np.argmin(st["sd"][carrying])]
-                step = -st["sd"][kk] / st["rate"][kk]
-                if abs(step) > MAX_REFINE:
-                    break
-                delta += step
+                base, st_b, d, k = delta, st_n, d_n, k_n
             out[key], out[f"state_{key}"] = float(delta), st
         return out
+
+    def _rest_from(self, phi, base, st_b, d, k, sense):
+        """(δ, state at δ): the rest from the sampled bound d of point k of the state st_b
+        (measured at δ = base): refined continuously, checked on the points predicted to
+        come near the driving surface."""
+        ref = self._refine_touch(phi, base, st_b, k, sense)
+        # the continuous minimum refines the sampled bound: it lies close to it (a far
+        # value is a minimiser that left the contact region)
+        gridded = int(self.s2.face[st_b["index"][k]]) in self.s2.gridded or \
+            int(self.s1.face[st_b["near"][k]]) in self.s1.gridded
+        if ref is not None and abs(ref - d) > (self.max_refine_grid if gridded else
+                                               MAX_REFINE):
+            ref = None
+        step0 = d if ref is None else (min(d, ref) if sense > 0 else max(d, ref))
+        delta = base + step0
+        # check at the rest: the points predicted to come near the driving surface there
+        predicted = st_b["sd"] + st_b["rate"] * step0
+        index = st_b["index"][predicted < CONTACT_TOL + 4 * TOUCH_TOL]
+        st = st_b
+        for _ in range(4):
+            st = self.state_of(phi, delta, index)
+            carrying = sense * st["rate"] < -self.carry_rate
+            if not carrying.any():
+                break
+            worst = float(st["sd"][carrying].min())
+            if worst >= -TOUCH_TOL:
+                break
+            # a point still inside: move on by its linearised touch angle (a turn that
+            # large would not remove it: interference a turn cannot clear)
+            kk = np.nonzero(carrying)[0][np.argmin(st["sd"][carrying])]
+            step = -st["sd"][kk] / st["rate"][kk]
+            if abs(step) > MAX_REFINE:
+                break
+            delta += step
+        return delta, st
 
     # -- one position -------------------------------------------------------------------
     def measure(self, phi: float) -> Dict[str, Any]:
@@ -511,8 +547,11 @@ class DriveSimulator:
 
     def _gap(self, R, c, face, uv):
         """Exact signed distance to the driving solid of the driven face's point at (u, v)
-        (driven frame → driving frame by R, c), and that point (driven frame)."""
+        (driven frame → driving frame by R, c), and that point (driven frame); +inf off the
+        face (its surface runs on beyond it)."""
         x2 = _vec(face.Surface.value(float(uv[0]), float(uv[1])))
+        if not face.isPartOfDomain(float(uv[0]), float(uv[1])):
+            return math.inf, x2
         q = R @ x2 + c
         _d, near = self.s1.tree.query(q)
         sd, _n = self._exact(q[None, :], np.array([near]))
@@ -622,7 +661,8 @@ class DriveSimulator:
 
     def _descent(self, R, c, face, uv):
         """Unit steepest-descent direction of the gap on the face at (u, v), as a (u, v) step
-        per mm (central differences 1 µm apart), or None where the gap is flat."""
+        per mm (central differences 1 µm apart), or None where the gap is flat or a
+        difference leaves the face."""
         S = face.Surface
         u0, v0 = float(uv[0]), float(uv[1])
         J = np.array([_vec(S.getDN(u0, v0, 1, 0)), _vec(S.getDN(u0, v0, 0, 1))]).T   # 3 × 2
@@ -633,6 +673,8 @@ class DriveSimulator:
             e[a] = h / max(np.linalg.norm(J[:, a]), 1e-12)
             grad[a] = (self._gap(R, c, face, uv + e)[0] - self._gap(R, c, face, uv - e)[0]) \
                 / (2 * e[a])
+        if not np.all(np.isfinite(grad)):
+            return None                      # at the face's edge: a difference left the face
         step = -np.linalg.solve(J.T @ J, grad)
         length = np.linalg.norm(J @ step)
         return None if length < 1e-15 else step / length
