@@ -112,9 +112,11 @@ def main():
               f"largest {pct(f['max_rel_error'])}; reverse: mean {r['mean']:.6f}, "
               f"{pct(r['mean_rel_error'])}, {pct(r['max_rel_error'])}")
         off = res["contact_offset_max"]
-        print(f"  contact from the meshing point (B-rep): ≤ {1e3 * (off['forward'] or 0):.2f} µm "
-              f"forward, ≤ {1e3 * (off['reverse'] or 0):.2f} µm reverse; where |σ| ≤ 0.005: "
-              + ("-" if near is None else f"≤ {1e3 * near:.2f} µm"))
+        def um(v):
+            return "-" if v is None else f"≤ {1e3 * v:.2f} µm"
+        print(f"  contact from the meshing point: {um(off['forward'])} forward, "
+              f"{um(off['reverse'])} reverse (B-rep, or the samples where no walk on the B-rep "
+              f"reached the touch); where |σ| ≤ 0.005 (B-rep): {um(near)}")
         d = res["confirm"]["drive_test"]
         print(f"  B-rep drive test ±{d['turn']:.4f} rad: {d['volume_ahead']:.3g} / "
               f"{d['volume_behind']:.3g} mm³")

@@ -325,6 +325,23 @@ def test_table1_no2_touches_at_the_meshing_point(no2_drive):
             assert c["offset"] == best["offset_mm"]
 
 
+def test_table1_no2_with_backlash_measures_the_design_backlash(fc):
+    """Issue 12's backlash target: with a normal backlash j = 0.05 mm (β = j / lever, 3.40
+    mrad of the driven wheel) the backlash measured from the solids lies within 10 % of β at
+    every position (measured at K = 24: 3.16–3.34 mrad), both senses drive, nothing
+    interferes, and the transmission error sits about β/2 either side of the nominal."""
+    from freecad.linegear.model import drive
+    p = _params("table1_no2").replace(backlash=0.05)
+    r = drive.drive(p, steps=4, confirm=False)
+    beta = p.backlash_angle
+    assert beta == pytest.approx(3.397e-3, rel=1e-3)
+    assert r["positive_drive"] and r["interference_max"] <= 1e-9
+    for row in r["rows"]:
+        assert abs(row["backlash"] - beta) <= 0.1 * beta, (row["phi"], row["backlash"], beta)
+        assert row["delta_forward"] == pytest.approx(beta / 2, rel=0.1)
+        assert row["delta_reverse"] == pytest.approx(-beta / 2, rel=0.1)
+
+
 def test_predicted_recording_analyses_to_the_design_ratio(no2_drive, tmp_path):
     """The drive result as a rig recording (linegear drive --csv): rig analyze finds the design
     ratio forward and in reverse (the CAD model's predicted Fig. 10)."""

@@ -522,6 +522,11 @@ class DriveSimulator:
             c = self._contact(phi, r[f"state_{key}"], curve, rate_sign=sign)
             if r[key] is not None and c.get("points"):
                 c.update(self._contact_exact(phi, r[key], r[f"state_{key}"], curve, sign))
+                # where no walk reached the touch (it lies on another face than the meshing
+                # point's foot: far from M where σ is large), the samples' figure stands
+                c["offset_from"] = "B-rep" if c["offset"] is not None else "samples"
+                if c["offset"] is None:
+                    c["offset"] = c["offset_sampled"]
             row[f"contact_{name}"] = c
         row["seconds"] = time.perf_counter() - t0
         return row
