@@ -51,11 +51,11 @@ def _brep_curvatures(fc, face, point, normal):
 def test_flank_curvatures_against_the_brep_faces(fc, key, flanks, where):
     """Both flanks' principal curvatures at the contact point against Face.Surface.curvature of
     the built wheels (own frames): within 1 % for the analytic arc sweeps; within 2.5 % for the
-    generated driven flank, whose B-rep face is a cubic B-spline interpolating a 24 × 11 grid of
-    the swept boundary (shapes.GENERATED_GRID): its curvature across the tooth (11 heights over
-    the whole tooth) is the interpolant's, measured 2.19 % off (parallel_0deg) and 1.41 %
-    (table1_no2) in the larger principal curvature, the smaller one within 0.08 % (with a
-    30 × 13 grid: 0.73 % and 0.58 %). The surface itself is checked against finite differences
+    generated driven flank, whose B-rep face is a cubic B-spline interpolating a 30 × 13 grid of
+    the swept boundary (shapes.GENERATED_GRID): its curvature across the tooth (13 heights over
+    the whole tooth) is the interpolant's: 0.73 % off (parallel_0deg) and 0.58 % (table1_no2)
+    in the larger principal curvature when this grid was first tried, 2.19 % and 1.41 % with
+    the earlier 24 × 11 grid; the smaller one within 0.08 %. The surface itself is checked against finite differences
     of conjugate.swept_flank within 1 % in test_strength_core."""
     from freecad.linegear.model import fem, shapes
     p = presets.preset(key).replace(driven_flanks=flanks)
@@ -89,8 +89,8 @@ def test_no3_contact_points_on_the_built_wheels(fc):
     cells of the generated flank's grid (shapes.GENERATED_GRID) past the crease where the swept
     boundary changes from the cut to the conjugate sheet: the cubic interpolation through the
     grid rounds the crease off and shapes._conservative pushes it into the tooth, so there
-    within 3 µm (measured 1.67 µm at t = 1.01 with the 24 × 11 grid; 2.53 µm at t = 1.01 and
-    1.70 µm at t = 1.11 with 30 × 13)."""
+    within 3 µm (measured 2.53 µm at t = 1.01 and 1.70 µm at t = 1.11 with the 30 × 13 grid;
+    1.67 µm at t = 1.01 with the earlier 24 × 11)."""
     import Part
     from freecad.linegear.core import conjugate as CJ
     from freecad.linegear.model import fem, shapes
