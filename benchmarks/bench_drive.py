@@ -58,18 +58,21 @@ def zero_sliding_pairs():
 
 
 def contact_near_zero_sliding(res, limit=0.005):
-    """Largest distance from the analytic meshing point to the touch (measured on the B-rep,
-    ``model.drive``'s exact contact) over the positions and senses whose carrying meshing
-    point lies where |σ| ≤ limit: per position the meshing point nearest its touch (other
-    tooth pairs of a contact ratio > 1 rest a fraction of a µm apart).  None if none."""
-    worst = None
+    """(largest distance from the analytic meshing point to the touch, measured on the B-rep
+    (``model.drive``'s exact contact), over the positions and senses whose carrying meshing
+    point lies where |σ| ≤ limit — per position the meshing point nearest its touch (other
+    tooth pairs of a contact ratio > 1 rest a fraction of a µm apart), None if none —; the
+    number of such positions where no touch was found on the B-rep)."""
+    worst, missing = None, 0
     for r in res["rows"]:
         for name in ("forward", "reverse"):
-            found = [e["offset_mm"] for e in r[f"contact_{name}"].get("places", [])
-                     if "offset_mm" in e and e["sigma"] <= limit]
+            places = [e for e in r[f"contact_{name}"].get("places", []) if e["sigma"] <= limit]
+            found = [e["offset_mm"] for e in places if "offset_mm" in e]
             if found:
                 worst = min(found) if worst is None else max(worst, min(found))
-    return worst
+            elif places:
+                missing += 1              # a carrying meshing point there, no touch found
+    return worst, missing
 
 
 def main():
@@ -97,7 +100,7 @@ def main():
         build = time.perf_counter() - t0
         res = dr.drive(p, args.steps, wheels=wheels, confirm=True)
         f, r = res["forward"], res["reverse"]
-        near = contact_near_zero_sliding(res)
+        near, missing = contact_near_zero_sliding(res)
 
         def pct(v):
             return "-" if v is None else f"{100 * v:.4f} %"
@@ -116,7 +119,8 @@ def main():
             return "-" if v is None else f"≤ {1e3 * v:.2f} µm"
         print(f"  contact from the meshing point: {um(off['forward'])} forward, "
               f"{um(off['reverse'])} reverse (B-rep, or the samples where no walk on the B-rep "
-              f"reached the touch); where |σ| ≤ 0.005 (B-rep): {um(near)}")
+              f"reached the touch); where |σ| ≤ 0.005 (B-rep): {um(near)}"
+              + (f", no touch found at {missing} position(s)" if missing else ""))
         d = res["confirm"]["drive_test"]
         print(f"  B-rep drive test ±{d['turn']:.4f} rad: {d['volume_ahead']:.3g} / "
               f"{d['volume_behind']:.3g} mm³")

@@ -144,6 +144,38 @@ def _face_grid(f, verts, tris, h: float):
     return np.array(pts).reshape(-1, 3), np.array(nrm).reshape(-1, 3), np.array(area)
 
 
+BOUNDARY_STEP = 0.05       # mm: spacing of the points standing for a face's boundary
+
+
+def _boundary_points(verts, tris):
+    """(points on the boundary of a face's tessellation, half their largest spacing): the
+    triangle edges used once (the seam of a periodic face counts too), each cut into pieces
+    of at most BOUNDARY_STEP."""
+    e = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
+    uniq, counts = np.unique(e, axis=0, return_counts=True)
+    edges = uniq[counts == 1]
+    if not len(edges):
+        return np.empty((0, 3)), 0.0
+    a, b = verts[edges[:, 0]], verts[edges[:, 1]]
+    pieces = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=1) / BOUNDARY_STEP)).astype(int)
+    seg = np.repeat(np.arange(len(edges)), pieces + 1)
+    frac = np.concatenate([np.linspace(0.0, 1.0, n + 1) for n in pieces])
+    pts = a[seg] + frac[:, None] * (b[seg] - a[seg])
+    half = 0.5 * float((np.linalg.norm(b - a, axis=1) / pieces).max())
+    return pts, half
+
+
+def _clearance(points, boundary, half):
+    """How far each point of a face lies from the face's boundary, at least: the distance to
+    the nearest boundary point less half the longest boundary segment and the tessellation's
+    chordal tolerance, twice (0 where that is negative or the boundary is unknown)."""
+    if not len(boundary):
+        return np.zeros(len(points))
+    from scipy.spatial import cKDTree
+    d, _ = cKDTree(boundary).query(points)
+    return np.maximum(d - half - 2 * TESSELLATION, 0.0)
+
+
 class Samples:
     """Points on every face of a solid (its own frame): coordinates, approximate normals
     (from the tessellation, out of the solid), the area each stands for, and its face."""
@@ -151,7 +183,7 @@ class Samples:
     def __init__(self, shape, tolerance: float = TESSELLATION):
         self.shape = shape
         self.faces = list(shape.Faces)
-        pts, nrm, area, face = [], [], [], []
+        pts, nrm, area, face, clear = [], [], [], [], []
         self.gridded = set()            # faces sampled on a grid (sparse tessellation)
         # a tessellation follows the curvature: a plane or a cone gets triangles many mm long
         # (22 mm on the driven wheel's end face of Table 1 No. 2), which would leave a tooth
@@ -176,6 +208,7 @@ class Samples:
             ref = f.normalAt(*f.Surface.parameter(verts[len(verts) // 2]))  # face-oriented
             if np.dot(n[len(verts) // 2], _vec(ref)) < 0:
                 n = -n
+            bound = _boundary_points(v, t)
             if f.Area > len(v) * self.max_edge ** 2:      # sparse: a plane, a cone, …
                 # the tessellation's points stay (they trace the edges) without area, a
                 # grid of points max_edge apart carries the face's area
@@ -186,7 +219,9 @@ class Samples:
             nrm.append(n)
             area.append(a)
             face.append(np.full(len(v), k))
+            clear.append(_clearance(v, *bound))
         self.points = np.concatenate(pts)
+        self.clearance = np.concatenate(clear)
         self.normals = np.concatenate(nrm)
         self.area = np.concatenate(area)
         self.face = np.concatenate(face)
@@ -197,15 +232,19 @@ class Samples:
         d, _ = self.tree.query(self.points, k=2)
         self.spacing = float(np.percentile(d[:, 1], 99))
 
-    def exact(self, k: int, q: np.ndarray):
+    def exact(self, k: int, q: np.ndarray, sample: Optional[int] = None):
         """(signed distance of q to face k's surface — > 0 on its outer side —, foot point,
-        outward normal, whether the foot lies on the face)."""
+        outward normal, whether the foot lies on the face).  ``sample``: a sample of face k
+        near q; a foot closer to it than its clearance lies on the face without asking OCC
+        (``isPartOfDomain`` took a fifth of a drive check)."""
         f = self.faces[k]
         u, v = f.Surface.parameter(_fv(q))
         foot = f.Surface.value(u, v)
         n = _vec(f.normalAt(u, v))          # normalAt follows the face orientation
         foot = _vec(foot)
-        return float(np.dot(q - foot, n)), foot, n, f.isPartOfDomain(u, v)
+        on = sample is not None and \
+            np.linalg.norm(foot - self.points[sample]) < self.clearance[sample]
+        return float(np.dot(q - foot, n)), foot, n, bool(on or f.isPartOfDomain(u, v))
 
 
 class DriveSimulator:
@@ -287,7 +326,7 @@ class DriveSimulator:
         normals = np.empty((len(q), 3))
         for m in range(len(q)):
             k = int(self.s1.face[near[m]])
-            sd, foot, n, on_face = self.s1.exact(k, q[m])
+            sd, foot, n, on_face = self.s1.exact(k, q[m], int(near[m]))
             if not on_face or sd < -DEEP:
                 sd, n = self._exact_near_edge(q[m], k, sd, n, on_face)
             out[m] = sd
@@ -566,7 +605,8 @@ class DriveSimulator:
         """Where the touch lies, measured on the B-rep rather than among the samples: for every
         analytic meshing point M of the carrying flank pair, the driven flank's point nearest
         to M (its foot) and the gap there to the driving solid; where the gap exceeds the
-        touch level (the rest's least signed distance + TOUCH_TOL), a walk from the foot down
+        touch level (TOUCH_TOL, above the rest's least signed distance if that is positive),
+        a walk from the foot down
         the gap's gradient on the face to the first point at that level.  The offset is the
         distance from M to that touching point: the distance from M to the contact, at most
         (exactly, when the foot itself touches)."""
@@ -574,7 +614,9 @@ class DriveSimulator:
         touch = (st["sd"] <= st["sd"].min() + CONTACT_TOL) & \
             (rate_sign * st["rate"] > self.carry_rate)
         faces = sorted({int(k) for k in self.s2.face[st["index"][touch]]})
-        level = max(float(st["sd"].min()), -TOUCH_TOL) + TOUCH_TOL
+        # touching: within TOUCH_TOL of the driving surface (the rest admits that much
+        # overlap), or of the closest approach where the closest point is clear
+        level = max(float(st["sd"].min()), 0.0) + TOUCH_TOL
         R, c = self.driven_to_driving(phi, delta)
         d1 = asm.driving_placement(p, phi)
         places = [(t, pt) for (cv, _k, t, pt) in asm.contact_places(p, phi) if cv == curve]
