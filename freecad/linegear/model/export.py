@@ -68,12 +68,9 @@ def _model():
     return model
 
 
-def build_pair_shapes(params: PairParameters, phi: float = 0.0, progress=None,
-                      flanks: Optional[Dict[str, str]] = None):
+def build_pair_shapes(params: PairParameters, phi: float = 0.0, progress=None):
     """(driving, driven) placed solids, wheel by wheel (``progress`` hears which).  A wheel
-    the model cannot build raises ExportError with the model's reason.  ``flanks`` (a dict)
-    receives what each wheel's flanks were made of (shapes.flanks_built)."""
-    from . import shapes
+    the model cannot build raises ExportError with the model's reason."""
     say = progress or (lambda stage: None)
     out = []
     for name, j in WHEELS:
@@ -82,8 +79,6 @@ def build_pair_shapes(params: PairParameters, phi: float = 0.0, progress=None,
             solid = _model().build_wheel(params, j)
         except (RuntimeError, Part.OCCError) as e:
             raise ExportError(f"{params.name}: the {name} wheel could not be built: {e}")
-        if flanks is not None:
-            flanks[name] = shapes.flanks_built(params, j)
         solid.Placement = wheel_placement(params, j, phi)
         out.append(solid)
     return tuple(out)
@@ -531,7 +526,7 @@ def _build_solids(job: _Export):
         job.doc, job.pair = _pair_document(job.params, job.phi, job.say)
         wheels = _model().wheels(job.pair)
         job.shapes = tuple(w.Shape.copy() for w in wheels)
-        job.flanks = {name: w.Flanks for (name, _j), w in zip(WHEELS, wheels)}
+        job.flanks = {name: getattr(w, "Flanks", "") for (name, _j), w in zip(WHEELS, wheels)}
         if job.with_stand:
             from .stand import make_stand
             job.say("solids: stand")
@@ -540,8 +535,10 @@ def _build_solids(job: _Export):
             _raise_unless_recomputed(job.doc, job.params)
             job.stand = obj.Shape.copy()
     else:
-        job.shapes = tuple(build_pair_shapes(job.params, job.phi, progress=job.say,
-                                             flanks=job.flanks))
+        job.shapes = tuple(build_pair_shapes(job.params, job.phi, progress=job.say))
+        # what the builds just made the flanks of (shapes keeps the last build's note)
+        from . import shapes
+        job.flanks = {name: shapes.flanks_built(job.params, j) for name, j in WHEELS}
         if job.with_stand:
             from .stand import build_stand
             job.say("solids: stand")
