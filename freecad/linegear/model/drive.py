@@ -61,7 +61,7 @@ CONTACT_TOL = 1e-3        # mm: points within this of the closest one make up th
 # tooth corner projected onto the driving tip cone at −9.4 µm, 4.6 µm outside by the
 # classifier and distToShape; the rest was taken there, 0.15 mrad early).  A rest admits
 # TOUCH_TOL, so anything deeper than twice that is checked
-DEEP = 2e-4
+DEEP = 2 * TOUCH_TOL
 MAX_REFINE = 2e-3         # rad: largest correction of a sampled rest angle
 # a driven point whose distance to the driving solid changes by less than this fraction of the
 # flank's normal lever (mm/rad, at mid-range) per turn of the driven wheel does not carry: its contact normal points nearly
@@ -651,59 +651,37 @@ class DriveSimulator:
     def _walk_to_touch(self, R, c, face, uv, gap0, level, reach=0.5, turns=3):
         """From (u, v) down the gap's gradient on the face to the first point whose gap is at
         most ``level``: steps doubling from 2 µm (up to ``reach`` mm) until the gap reaches
-        the level or rises again, a rise bracketing the line's least gap (golden section to
-        0.1 µm), from which the walk turns down the gradient there (``turns`` times); the
-        crossing is bisected to 0.1 µm.  Its driven-frame point, or None."""
-        def at(s):
-            return self._gap(R, c, face, uv + s * step)
+        the level or rises again; a rise brackets the line's least gap (scipy's bounded
+        minimiser, to 0.1 µm), from which the walk turns down the gradient there (``turns``
+        times) if it is still above the level.  The crossing is bisected to 0.1 µm, so the
+        point returned (driven frame) is at the level; None if there is none."""
+        from scipy.optimize import minimize_scalar
         for _ in range(turns):
             step = self._descent(R, c, face, uv)
             if step is None:
                 return None
-            lo, prev, s, g_prev = 0.0, 0.0, 0.002, gap0
-            hit, g1, g2, x1, x2 = None, gap0, gap0, 0.0, 0.0
-            while True:
-                g = at(s)[0]
-                if g <= level:
-                    hit = (lo, s)
-                    break
-                if g > g_prev:                       # the least gap lies in [prev, s]
-                    a, b = prev, s
-                    r = 0.5 * (math.sqrt(5.0) - 1.0)
-                    x1, x2 = b - r * (b - a), a + r * (b - a)
-                    g1, g2 = at(x1)[0], at(x2)[0]
-                    while b - a > 1e-4:
-                        if g1 <= level or g2 <= level:
-                            break
-                        if g1 < g2:
-                            b, x2, g2 = x2, x1, g1
-                            x1 = b - r * (b - a)
-                            g1 = at(x1)[0]
-                        else:
-                            a, x1, g1 = x1, x2, g2
-                            x2 = a + r * (b - a)
-                            g2 = at(x2)[0]
-                    if min(g1, g2) <= level:
-                        x = x1 if g1 <= level else x2
-                        hit = (lo if lo < x else prev, x)     # above the level, at the level
-                    break
-                if s >= reach:
-                    break
-                prev, lo, g_prev, s = lo, s, g, min(2 * s, reach)
-            if hit is not None:
-                lo, hi = hit
-                while hi - lo > 1e-4:
-                    mid = 0.5 * (lo + hi)
-                    if at(mid)[0] <= level:
-                        hi = mid
-                    else:
-                        lo = mid
-                return at(hi)[1]
-            if g <= g_prev:                          # still falling at the reach
-                return None
-            # the line's least gap is above the level: turn down the gradient from there
-            s_min = x1 if g1 < g2 else x2
-            uv, gap0 = uv + s_min * step, min(g1, g2)
+
+            def gap(s, uv=uv, step=step):
+                g = self._gap(R, c, face, uv + s * step)[0]
+                return g if math.isfinite(g) else 1e3        # off the face: far away
+            prev, lo, g_lo, s = 0.0, 0.0, gap0, 0.002
+            g = gap(s)
+            while level < g <= g_lo and s < reach:
+                prev, lo, g_lo, s = lo, s, g, min(2 * s, reach)
+                g = gap(s)
+            if g > level:
+                if g <= g_lo:
+                    return None                       # still falling at the reach
+                m = minimize_scalar(gap, bounds=(prev, s), method="bounded",
+                                    options={"xatol": 1e-4})
+                if m.fun > level:                     # turn down the gradient from there
+                    uv, gap0 = uv + m.x * step, float(m.fun)
+                    continue
+                lo, s = (lo if lo < m.x else prev), m.x
+            while s - lo > 1e-4:                      # above the level at lo, not at s
+                mid = 0.5 * (lo + s)
+                lo, s = (lo, mid) if gap(mid) <= level else (mid, s)
+            return self._gap(R, c, face, uv + s * step)[1]
         return None
 
     def _descent(self, R, c, face, uv):

@@ -837,22 +837,16 @@ def closed_mesh(shape, plan: Dict[str, Any], budget: int, say=None, name: str = 
     deflection = plan["deflection"]
     mesh = plan["mesh"] or _mesh(shape, deflection)
     tries = 1
-    while tries < MESH_ATTEMPTS and not _closed(mesh):
+    while tries < MESH_ATTEMPTS and not stl_checks(mesh, shape.Volume)["watertight"]:
         finer = deflection * MESH_REFINE
         if plan["estimated_facets"] * plan["deflection"] / finer > budget:
             break
         if say:
-            say(f"stl: {name} wheel, the mesh at {deflection:.3g} mm is not closed: "
-                f"meshing again at {finer:.3g} mm")
+            say(f"stl: {name}, the mesh at {deflection:.3g} mm is not closed: meshing again "
+                f"at {finer:.3g} mm")
         deflection, tries = finer, tries + 1
         mesh = _mesh(shape, deflection)
     return mesh, deflection, tries
-
-
-def _closed(mesh) -> bool:
-    use = mesh_edge_use(mesh)
-    return (use["boundary_edges"] == 0 and use["nonmanifold_edges"] == 0
-            and mesh.countComponents() == 1)
 
 
 def stl_plan(shape, deflection: Optional[float], relative: float, budget: int,
