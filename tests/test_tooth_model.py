@@ -359,16 +359,18 @@ def test_predicted_recording_analyses_to_the_design_ratio(no2_drive, tmp_path):
 def test_generated_faces_lie_on_the_swept_boundary(no2_wheels, fc):
     """Points inside the driven wheel's generated flank faces (every tooth) lie on the core's
     swept boundary u(θ, h) (core.conjugate.swept_flank, turned to the tooth and thinned by the
-    backlash) within 4 µm: the B-rep carries the generated flank.  The faces interpolate the
-    boundary on shapes.GENERATED_GRID (24 azimuths × 11 heights); between its nodes they leave
-    it by 3.42 µm on Table 1 No. 2 (a denser 30 × 13 grid comes closer but splits the STL of
-    No. 3's driven wheel into 17 pieces), a seventh of the 25 µm of the paper's SLA prints."""
+    backlash): the B-rep carries the generated flank.  The faces interpolate the boundary on
+    shapes.GENERATED_GRID (30 azimuths × 13 heights) and are pushed into the tooth where they
+    stood in the swept space: at most 0.2 µm in it (the check allows 0.1 µm at its points), at
+    most 5 µm below it — where the boundary has a crease (two generating sheets meet) no
+    smooth face follows it, and it rounds the crease off on the tooth's side (measured 4.2 µm;
+    a fifth of the 25 µm of the paper's SLA prints)."""
     from freecad.linegear.core import conjugate as CJ
     from freecad.linegear.core import geometry as G
     p, solids = no2_wheels
     w = p.driven
     s = solids[2]
-    worst = 0.0
+    proud = low = 0.0
     checked = 0
     for f in s.Faces:
         if "BSpline" not in type(f.Surface).__name__:
@@ -396,14 +398,166 @@ def test_generated_faces_lie_on_the_swept_boundary(no2_wheels, fc):
                     continue
                 U = np.array([CJ.swept_flank(p, which, np.array([a]), np.array([b]))[0][0, 0]
                               for a, b in zip(th, h)])
-                d = float(np.abs(U - u).max())
-                if best is None or d < best:
-                    best = d
+                # > 0: the face stands in the swept space (the driving teeth would cut it)
+                inside = (1.0 if which == 1 else -1.0) * (U - u)
+                d = float(np.abs(inside).max())
+                if best is None or d < best[0]:
+                    best = (d, float(inside.max()), float(-inside.min()))
         assert best is not None
-        worst = max(worst, best)
+        proud, low = max(proud, best[1]), max(low, best[2])
         checked += 1
     assert checked >= 2 * w.N
-    assert worst <= 4e-3, worst
+    print(f"generated faces: at most {1e3 * proud:.3f} µm in the swept space, "
+          f"{1e3 * low:.3f} µm below its boundary")
+    assert proud <= 2e-4, proud
+    assert low <= 5e-3, low
+
+
+def _generated_face(p, which):
+    """(face, meta) of a generated flank as built: the meta whose U the checks pushed."""
+    from freecad.linegear.model import shapes as S
+    captured = {}
+    real = S.generated_flank_grid
+
+    def capture(params, wh, with_meta=False):
+        out = real(params, wh, with_meta)
+        if with_meta:
+            captured["meta"] = out[1]        # generated_flank_face pushes this one's U
+        return out
+    S.generated_flank_grid = capture
+    try:
+        face = S.generated_flank_face(p, which)
+    finally:
+        S.generated_flank_grid = real
+    return face, captured["meta"]
+
+
+def _inside_swept_space(p, which, face, meta, points):
+    """How far [mm] the face's points at (cell j, cell l, fraction a along θ, b along h)
+    stand in the swept space (> 0: the driving teeth would cut them), with their (θ, h)."""
+    from freecad.linegear.core import conjugate as CJ
+    from freecad.linegear.model import shapes as S
+    j0, _j1, l0, _l1 = meta["computed"]
+    surf = face.Surface
+    us, vs = S._node_parameters(surf, S._grid_points(p, which, meta))
+    back = CJ.driven_flank_turn(p, which).T
+    feet = np.array([[c.x, c.y, c.z] for c in (
+        surf.value(float(us[j] + a * (us[j + 1] - us[j])), float(vs[l] + b * (vs[l + 1] - vs[l])))
+        for j, l, a, b in points)]) @ back.T
+    th = np.arctan2(feet[:, 1], feet[:, 0])
+    u, h = CJ.halfplane_coords(p.driven, feet)
+    P = meta["phi"]
+    centres = np.array([[P[j - j0, l - l0], P[j + 1 - j0, l - l0], P[j - j0, l + 1 - l0],
+                         P[j + 1 - j0, l + 1 - l0]] for j, l, _a, _b in points])
+    U, _ = CJ.swept_near(p, which, th, h, centres)
+    return (1.0 if which == 1 else -1.0) * (U - u), th, h
+
+
+def test_generated_tip_edge_stays_out_of_the_swept_space(fc):
+    """The tip edge of a generated driven flank (its top node row, where a driving flank that
+    slides much meets the driven tooth) stands at most 0.25 µm into the swept space between
+    its nodes over the meshing range: the conservative check looks at the edge too (120°
+    example, flank 2: 0.63 µm in before, the reverse rest at φ = 2.09 came 39 µrad early on
+    it).  Measured at the eighths of every top cell's edge (0.21 µm); GENERATED_CHECK
+    (0.1 µm) holds at its quarters, where the check looks."""
+    p = _params("intersecting_120deg")
+    w = p.driven
+    face, meta = _generated_face(p, 2)
+    j0, j1, l0, l1 = meta["computed"]
+    pts = [(j, l1 - 2, a, 1.0) for j in range(j0, j1 - 1) for a in (0.125, 0.375, 0.625, 0.875)]
+    inside, th, h = _inside_swept_space(p, 2, face, meta, pts)
+    assert np.allclose(h, p.addendum, atol=1e-6)      # the top node row is the tip
+    meshing = (th >= w.t_start + p.phi2FR) & (th <= w.t_end + p.phi2FR) & np.isfinite(inside)
+    assert meshing.sum() > 60
+    assert float(inside[meshing].max()) <= 2.5e-4, float(inside[meshing].max())
+
+
+def test_generated_flank_stays_out_of_the_swept_space_at_its_creases(fc):
+    """Where the swept boundary has a crease (the generating instant jumps by more than
+    shapes.CREASE_JUMP between two heights: one sheet takes over from another), the face
+    rounds it off on the tooth's side and stands at most 0.2 µm in the swept space beside it,
+    at 10 × 10 points of the cells at the crease and above and below it, over the meshing
+    range (Table 1 No. 3, flank 1: 0.6 µm in at a quarter cell before, which the cell's
+    middle missed; the forward rest at φ = 0.65 came 17 µrad early on it)."""
+    from freecad.linegear.model import shapes as S
+    p = _params("table1_no3")
+    w = p.driven
+    face, meta = _generated_face(p, 1)
+    j0, j1, l0, l1 = meta["computed"]
+    creases = S._creases(meta["phi"])
+    assert len(creases) >= 5
+    fr = (np.arange(10) + 0.5) / 10
+    cells = {(j + j0, l + l0 + dl) for j, l in creases for dl in (-1, 0, 1)}
+    pts = [(j, l, a, b) for j, l in sorted(cells) if j0 <= j < j1 - 1 and l0 <= l < l1 - 1
+           for a in fr for b in fr]
+    inside, th, h = _inside_swept_space(p, 1, face, meta, pts)
+    # over the meshing range, down to where the driving tip reaches (the root below it is
+    # generated by the tip's virtual continuation)
+    meshing = (th >= w.t_start) & (th <= w.t_end) & (h >= -p.addendum) & np.isfinite(inside)
+    assert meshing.sum() > 300
+    assert float(inside[meshing].max()) <= 2e-4, float(inside[meshing].max())
+
+
+def test_warm_projection_agrees_with_occ(no2_wheels, fc):
+    """Samples.project_from (Gauss–Newton from a nearby foot) gives the signed distance and
+    normal that OCC's global projection gives (Samples.exact), to 1e-9 mm, on every flank
+    face of the driving wheel, for points 5 µm either side of the face started 0.05 mm off."""
+    from freecad.linegear.model import drive as dr
+    p, solids = no2_wheels
+    s1 = dr.Samples(solids[1])
+    checked = 0
+    for k, f in enumerate(s1.faces):
+        if "BSpline" not in type(f.Surface).__name__:
+            continue
+        u0, u1, v0, v1 = f.ParameterRange
+        for a, b, off in ((0.3, 0.4, 5e-3), (0.6, 0.7, -5e-3)):
+            u, v = u0 + a * (u1 - u0), v0 + b * (v1 - v0)
+            x = f.Surface.value(u, v)
+            n = f.normalAt(u, v)
+            q = np.array([x.x + off * n.x, x.y + off * n.y, x.z + off * n.z])
+            su = f.Surface.getDN(u, v, 1, 0).Length
+            sd, _foot, normal, _on = s1.exact(k, q)
+            got = s1.project_from(k, q, (u + 0.05 / su, v))
+            assert got is not None
+            assert abs(got[0] - sd) < 1e-9 and abs(got[0] - off) < 1e-7, (k, got[0], sd)
+            assert np.linalg.norm(got[1] - normal) < 1e-6
+            checked += 1
+    assert checked >= 4
+
+
+def test_rest_at_a_handover_agrees_with_occ(fc):
+    """60° example, φ = 0.524, reverse: one tooth pair carries, its meshing point at the end
+    of the contact curve.  The touch angle's valley along the contact line is deepest
+    0.12–0.17 mm from the meshing point, between samples: refined from the limiting sample
+    alone the rest came 40 µrad late (0.094 % instant ratio error).  OCC's distance between
+    the carrying flank faces must say the same as the simulator: overlapping 10 µrad on the
+    jammed side of the reverse rest, apart 10 µrad on the free side."""
+    import FreeCAD
+    import Part
+    from freecad.linegear.core import assembly as asm
+    from freecad.linegear.model import drive as dr
+    from freecad.linegear.model import shapes as S
+    p = _params("intersecting_60deg")
+    phi = p.t1s + 2 * math.pi / p.N1 * 4 / 24
+    sim = dr.DriveSimulator(p)
+    rest = sim.rest_angles(phi)["min"]
+    assert rest is not None
+    m = [pt for c, _k, _t, pt in asm.contact_places(p, phi) if c == 2]
+    assert len(m) == 1                        # one pair carries in reverse here
+    v = Part.Vertex(FreeCAD.Vector(*m[0]))
+    a = sim.wheels[1].copy()
+    a.Placement = S.wheel_placement(p, 1, phi)
+    fa = min(a.Faces, key=lambda f: f.distToShape(v)[0])
+
+    def gap(delta):
+        b = sim.wheels[2].copy()
+        turn = FreeCAD.Rotation(FreeCAD.Vector(0, 0, 1), math.degrees(delta))
+        b.Placement = S.wheel_placement(p, 2, phi).multiply(
+            FreeCAD.Placement(FreeCAD.Vector(), turn))
+        fb = min(b.Faces, key=lambda f: f.distToShape(v)[0])
+        return fa.distToShape(fb)[0]
+    assert gap(rest - 1e-5) < 1e-9            # overlapping: the reverse rest is no later
+    assert gap(rest + 1e-5) > 2e-5            # apart by ≥ 0.02 µm: and no earlier
 
 
 def test_swept_driven_flanks_carry_the_paper_curves(fc):

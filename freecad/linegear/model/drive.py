@@ -24,10 +24,13 @@ How the range is measured (search on samples, confirm on the B-rep):
 3. each such point bounds δ: a point with ∂sd/∂δ < 0 (a forward-carrying flank) reaches the
    driving surface at δ = −sd/(∂sd/∂δ) > … from above, one with ∂sd/∂δ > 0 from below;
    δ_max, δ_min are the tightest bounds;
-4. around the limiting sample the touch angle is minimised continuously over the driven face
-   (its (u, v)), since the samples need not lie on the contact line; the driven wheel is
-   turned there and the exact signed distances are checked again (the rest is accepted when
-   no point then lies deeper than ``TOUCH_TOL`` in the driving solid).
+4. around the limiting sample, and around the next most limiting samples elsewhere along the
+   contact (the touch angle has a long narrow valley along the contact line, whose floor the
+   samples can miss), the touch angle is minimised continuously over the driven face (its
+   (u, v)); a minimum counts where its point touches the driving solid itself (not only the
+   surface of the face it was measured on); the driven wheel is turned there and the exact
+   signed distances are checked again (the rest is accepted when no point then lies deeper
+   than ``TOUCH_TOL`` in the driving solid).
 
 Interference at the nominal place: ∫ max(0, −sd) dA over the driven surface near the driving
 one (samples with exact signed distances; OCC's boolean common of solids whose flanks touch
@@ -72,6 +75,13 @@ MAX_REFINE = 2e-3         # rad: largest correction of a sampled rest angle
 CARRY_RATE = 0.2
 REFINE_BAND = 0.03        # mm: samples closer than this (coarse estimate) are refined exactly
 RESTARTS = 2              # rests measured again where nothing carrying touches at the first
+# the touch angle refined continuously from up to SEEDS samples (the limiting one and the next
+# most limiting ones within SEED_WINDOW rad of it, SEED_SPACING mm apart): a sample off the
+# floor of the touch angle's valley, s across it, bounds late by about κ·s²/(2·lever), up to
+# 0.2 mrad with samples 0.1 mm apart on flanks of relative curvature 1/mm
+SEEDS = 5
+SEED_WINDOW = 3e-4
+SEED_SPACING = 0.05
 
 
 def _model():
@@ -85,6 +95,10 @@ def _vec(p) -> np.ndarray:
 
 def _fv(p) -> "FreeCAD.Vector":
     return FreeCAD.Vector(float(p[0]), float(p[1]), float(p[2]))
+
+
+PROJECT_ITERS = 8          # Gauss–Newton steps of a warm-started projection
+PROJECT_TOL = 1e-10        # mm: its last step
 
 
 MAX_SAMPLE_EDGE = 0.4      # mm: sample spacing on faces the tessellation leaves sparse
@@ -245,6 +259,30 @@ class Samples:
         on = sample is not None and \
             np.linalg.norm(foot - self.points[sample]) < self.clearance[sample]
         return float(np.dot(q - foot, n)), foot, n, bool(on or f.isPartOfDomain(u, v))
+
+    def project_from(self, k: int, q: np.ndarray, uv) -> Optional[tuple]:
+        """(signed distance of q to face k's surface, outward normal, (u, v) of the foot) by
+        Gauss–Newton from a nearby foot's (u, v): a few evaluations of the surface and its
+        first derivatives, where OCC's ``Surface.parameter`` (a global search) takes 1–3 ms.
+        None where it does not converge (the caller projects globally)."""
+        f = self.faces[k]
+        surf = f.Surface
+        u, v = float(uv[0]), float(uv[1])
+        for _ in range(PROJECT_ITERS):
+            r = q - _vec(surf.value(u, v))
+            su, sv = _vec(surf.getDN(u, v, 1, 0)), _vec(surf.getDN(u, v, 0, 1))
+            a11, a12, a22 = su @ su, su @ sv, sv @ sv
+            b1, b2 = su @ r, sv @ r
+            det = a11 * a22 - a12 * a12
+            if not det > 1e-24:
+                return None
+            du, dv = (a22 * b1 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det
+            u, v = u + du, v + dv
+            if math.sqrt(a11) * abs(du) + math.sqrt(a22) * abs(dv) < PROJECT_TOL:
+                foot = _vec(surf.value(u, v))
+                n = _vec(f.normalAt(u, v))
+                return float(np.dot(q - foot, n)), n, (u, v)
+        return None
 
 
 class DriveSimulator:
@@ -407,28 +445,56 @@ class DriveSimulator:
         k1 = int(self.s1.face[near])
 
         u_lo, u_hi, v_lo, v_hi = face.ParameterRange
+        warm = [None]              # (u, v) of the last foot on the driving face
 
-        def tau(x):
+        def tau(x, trimmed):
             # on the face, not only on its surface: a generated flank's surface runs on
-            # beyond the tooth (its pad rows), where it touches nothing of the solid
+            # beyond the tooth (its pad rows), where it touches nothing of the solid.  The
+            # trim is asked of OCC (0.5 ms a point) only when the search ends off it
             if not (u_lo <= x[0] <= u_hi and v_lo <= x[1] <= v_hi) or \
-                    not face.isPartOfDomain(float(x[0]), float(x[1])):
+                    (trimmed and not face.isPartOfDomain(float(x[0]), float(x[1]))):
                 return 1e3
             ql = _vec(face.Surface.value(float(x[0]), float(x[1])))
             q = R @ ql + c
-            sd, _f, n, _on = self.s1.exact(k1, q)
+            got = None if warm[0] is None else self.s1.project_from(k1, q, warm[0])
+            if got is None:
+                sd, foot, n, _on = self.s1.exact(k1, q)
+                uv = self.s1.faces[k1].Surface.parameter(_fv(foot))
+            else:
+                sd, n, uv = got
+            warm[0] = uv
             r = float(self._rate(phi, q[None, :], n[None, :])[0])
-            if sense * r >= -1e-12:
+            # a carrying point only, as in _bounds: a point that a turn barely moves along
+            # its normal is interference a turn cannot clear, never a rest
+            if sense * r >= -self.carry_rate:
                 return 1e3
             return sense * (-sd / r)
         span = 0.05 * self.params.r
         # (u, v) step of about `span` mm
         du = span / max(face.Surface.getDN(u0, v0, 1, 0).Length, 1e-9)
         dv = span / max(face.Surface.getDN(u0, v0, 0, 1).Length, 1e-9)
-        res = minimize(tau, [u0, v0], method="Nelder-Mead",
-                       options={"initial_simplex": [[u0, v0], [u0 + du, v0], [u0, v0 + dv]],
-                                "xatol": 1e-9, "fatol": 1e-10, "maxiter": 200})
-        return float(sense * res.fun) if res.fun < 1e2 else None
+        for trimmed in (False, True):
+            warm[0] = None
+            res = minimize(tau, [u0, v0], args=(trimmed,), method="Nelder-Mead",
+                           options={"initial_simplex": [[u0, v0], [u0 + du, v0], [u0, v0 + dv]],
+                                    "xatol": 1e-9, "fatol": 1e-10, "maxiter": 200})
+            if res.fun < 1e2 and (trimmed or face.isPartOfDomain(float(res.x[0]),
+                                                                 float(res.x[1]))):
+                ref = float(sense * res.fun)
+                return ref if self._touches(phi, delta + ref, face, res.x) else None
+        return None
+
+    def _touches(self, phi, delta, face, x) -> bool:
+        """Whether the driven face's point at (u, v) = x touches the driving solid at (φ, δ):
+        its exact signed distance to the solid (other faces and the classifier asked where
+        the foot on the nearest face leaves that face) within TOUCH_TOL.  The touch angle is
+        minimised against one driving face's surface, which runs on beyond the face: a
+        minimum found on that extension touches nothing and is dropped."""
+        R, c = self.driven_to_driving(phi, delta)
+        q = R @ _vec(face.Surface.value(float(x[0]), float(x[1]))) + c
+        _d, near = self.s1.tree.query(q)
+        sd, _n = self._exact(q[None, :], np.array([near]))
+        return abs(float(sd[0])) <= TOUCH_TOL
 
     def state_of(self, phi: float, delta: float, index) -> Dict[str, Any]:
         """Exact signed distances and rates of the given driven samples at (φ, δ)."""
@@ -502,19 +568,44 @@ class DriveSimulator:
             out[key], out[f"state_{key}"] = float(delta), st
         return out
 
+    def _seeds(self, st, k, sense):
+        """Samples to refine the touch angle from: the limiting one k, then the next most
+        limiting carrying samples (touch angle within SEED_WINDOW of k's) at least
+        SEED_SPACING from every seed taken, at most SEEDS in all."""
+        _dmax, _dmin, _kmax, _kmin, tau = self._bounds(st)
+        rate = st["rate"]
+        carrying = (rate < -self.carry_rate) if sense > 0 else (rate > self.carry_rate)
+        ext = sense * tau[k]
+        cand = np.nonzero(carrying & np.isfinite(tau) & (sense * tau <= ext + SEED_WINDOW))[0]
+        cand = cand[np.argsort(sense * tau[cand], kind="stable")]
+        pts = self.s2.points[st["index"]]
+        seeds = [int(k)]
+        for i in cand:
+            if len(seeds) >= SEEDS:
+                break
+            if min(np.linalg.norm(pts[i] - pts[j]) for j in seeds) >= SEED_SPACING:
+                seeds.append(int(i))
+        return seeds
+
     def _rest_from(self, phi, base, st_b, d, k, sense):
         """(δ, state at δ): the rest from the sampled bound d of point k of the state st_b
         (measured at δ = base): refined continuously, checked on the points predicted to
         come near the driving surface."""
-        ref = self._refine_touch(phi, base, st_b, k, sense)
-        # the continuous minimum refines the sampled bound: it lies close to it (a far
-        # value is a minimiser that left the contact region)
-        gridded = int(self.s2.face[st_b["index"][k]]) in self.s2.gridded or \
-            int(self.s1.face[st_b["near"][k]]) in self.s1.gridded
-        if ref is not None and abs(ref - d) > (self.max_refine_grid if gridded else
-                                               MAX_REFINE):
-            ref = None
-        step0 = d if ref is None else (min(d, ref) if sense > 0 else max(d, ref))
+        # the continuous extremum from the limiting sample and from the next best samples
+        # elsewhere along the contact: the touch angle has a long narrow valley along the
+        # contact line, and samples 0.1 mm apart can lie off its floor where it is deepest
+        # (60° example, φ = 0.524, reverse: the limiting sample sat at the meshing point, the
+        # flanks touched 0.12–0.17 mm from it, 40 µrad earlier)
+        step0 = d
+        for kk in self._seeds(st_b, k, sense):
+            ref = self._refine_touch(phi, base, st_b, kk, sense)
+            # the continuous minimum refines the sampled bound: it lies close to it (a far
+            # value is a minimiser that left the contact region)
+            gridded = int(self.s2.face[st_b["index"][kk]]) in self.s2.gridded or \
+                int(self.s1.face[st_b["near"][kk]]) in self.s1.gridded
+            if ref is None or abs(ref - d) > (self.max_refine_grid if gridded else MAX_REFINE):
+                continue
+            step0 = min(step0, ref) if sense > 0 else max(step0, ref)
         delta = base + step0
         # check at the rest: the points predicted to come near the driving surface there
         predicted = st_b["sd"] + st_b["rate"] * step0
