@@ -260,14 +260,14 @@ class Samples:
             np.linalg.norm(foot - self.points[sample]) < self.clearance[sample]
         return float(np.dot(q - foot, n)), foot, n, bool(on or f.isPartOfDomain(u, v))
 
-    def project_from(self, k: int, q: np.ndarray, uv) -> Optional[tuple]:
+    def project_from(self, k: int, q: np.ndarray, uv=None) -> Optional[tuple]:
         """(signed distance of q to face k's surface, outward normal, (u, v) of the foot) by
         Gauss–Newton from a nearby foot's (u, v): a few evaluations of the surface and its
-        first derivatives, where OCC's ``Surface.parameter`` (a global search) takes 1–3 ms.
-        None where it does not converge (the caller projects globally)."""
+        first derivatives, where OCC's ``Surface.parameter`` (a global search) takes 1–3 ms;
+        ``uv`` None starts from that global search.  None where it does not converge."""
         f = self.faces[k]
         surf = f.Surface
-        u, v = float(uv[0]), float(uv[1])
+        u, v = surf.parameter(_fv(q)) if uv is None else (float(uv[0]), float(uv[1]))
         for _ in range(PROJECT_ITERS):
             r = q - _vec(surf.value(u, v))
             su, sv = _vec(surf.getDN(u, v, 1, 0)), _vec(surf.getDN(u, v, 0, 1))
@@ -456,13 +456,14 @@ class DriveSimulator:
                 return 1e3
             ql = _vec(face.Surface.value(float(x[0]), float(x[1])))
             q = R @ ql + c
-            got = None if warm[0] is None else self.s1.project_from(k1, q, warm[0])
+            got = self.s1.project_from(k1, q, warm[0])
+            if got is None and warm[0] is not None:       # from OCC's foot instead
+                got = self.s1.project_from(k1, q)
             if got is None:
-                sd, foot, n, _on = self.s1.exact(k1, q)
-                uv = self.s1.faces[k1].Surface.parameter(_fv(foot))
+                sd, _f, n, _on = self.s1.exact(k1, q)
+                warm[0] = None
             else:
-                sd, n, uv = got
-            warm[0] = uv
+                sd, n, warm[0] = got
             r = float(self._rate(phi, q[None, :], n[None, :])[0])
             # a carrying point only, as in _bounds: a point that a turn barely moves along
             # its normal is interference a turn cannot clear, never a rest
