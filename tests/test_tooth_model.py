@@ -363,8 +363,8 @@ def test_generated_faces_lie_on_the_swept_boundary(no2_wheels, fc):
     shapes.GENERATED_GRID (30 azimuths × 13 heights) and are pushed into the tooth where they
     stood in the swept space: at most 0.2 µm in it (the check allows 0.1 µm at its points), at
     most 5 µm below it — where the boundary has a crease (two generating sheets meet) no
-    smooth face follows it, and it rounds the crease off on the tooth's side (a fifth of the
-    25 µm of the paper's SLA prints)."""
+    smooth face follows it, and it rounds the crease off on the tooth's side (measured 4.2 µm;
+    a fifth of the 25 µm of the paper's SLA prints)."""
     from freecad.linegear.core import conjugate as CJ
     from freecad.linegear.core import geometry as G
     p, solids = no2_wheels
@@ -411,6 +411,91 @@ def test_generated_faces_lie_on_the_swept_boundary(no2_wheels, fc):
           f"{1e3 * low:.3f} µm below its boundary")
     assert proud <= 2e-4, proud
     assert low <= 5e-3, low
+
+
+def _generated_face(p, which):
+    """(face, meta) of a generated flank as built: the meta whose U the checks pushed."""
+    from freecad.linegear.model import shapes as S
+    captured = {}
+    real = S.generated_flank_grid
+
+    def capture(params, wh, with_meta=False):
+        out = real(params, wh, with_meta)
+        if with_meta:
+            captured["meta"] = out[1]        # generated_flank_face pushes this one's U
+        return out
+    S.generated_flank_grid = capture
+    try:
+        face = S.generated_flank_face(p, which)
+    finally:
+        S.generated_flank_grid = real
+    return face, captured["meta"]
+
+
+def _inside_swept_space(p, which, face, meta, points):
+    """How far [mm] the face's points at (cell j, cell l, fraction a along θ, b along h)
+    stand in the swept space (> 0: the driving teeth would cut them), with their (θ, h)."""
+    from freecad.linegear.core import conjugate as CJ
+    from freecad.linegear.model import shapes as S
+    j0, _j1, l0, _l1 = meta["computed"]
+    surf = face.Surface
+    us, vs = S._node_parameters(surf, S._grid_points(p, which, meta))
+    back = CJ.driven_flank_turn(p, which).T
+    feet = np.array([[c.x, c.y, c.z] for c in (
+        surf.value(float(us[j] + a * (us[j + 1] - us[j])), float(vs[l] + b * (vs[l + 1] - vs[l])))
+        for j, l, a, b in points)]) @ back.T
+    th = np.arctan2(feet[:, 1], feet[:, 0])
+    u, h = CJ.halfplane_coords(p.driven, feet)
+    P = meta["phi"]
+    centres = np.array([[P[j - j0, l - l0], P[j + 1 - j0, l - l0], P[j - j0, l + 1 - l0],
+                         P[j + 1 - j0, l + 1 - l0]] for j, l, _a, _b in points])
+    U, _ = CJ.swept_near(p, which, th, h, centres)
+    return (1.0 if which == 1 else -1.0) * (U - u), th, h
+
+
+def test_generated_tip_edge_stays_out_of_the_swept_space(fc):
+    """The tip edge of a generated driven flank (its top node row, where a driving flank that
+    slides much meets the driven tooth) stands at most 0.25 µm into the swept space between
+    its nodes over the meshing range: the conservative check looks at the edge too (120°
+    example, flank 2: 0.63 µm in before, the reverse rest at φ = 2.09 came 39 µrad early on
+    it).  Measured at the eighths of every top cell's edge (0.21 µm); GENERATED_CHECK
+    (0.1 µm) holds at its quarters, where the check looks."""
+    p = _params("intersecting_120deg")
+    w = p.driven
+    face, meta = _generated_face(p, 2)
+    j0, j1, l0, l1 = meta["computed"]
+    pts = [(j, l1 - 2, a, 1.0) for j in range(j0, j1 - 1) for a in (0.125, 0.375, 0.625, 0.875)]
+    inside, th, h = _inside_swept_space(p, 2, face, meta, pts)
+    assert np.allclose(h, p.addendum, atol=1e-6)      # the top node row is the tip
+    meshing = (th >= w.t_start + p.phi2FR) & (th <= w.t_end + p.phi2FR) & np.isfinite(inside)
+    assert meshing.sum() > 60
+    assert float(inside[meshing].max()) <= 2.5e-4, float(inside[meshing].max())
+
+
+def test_generated_flank_stays_out_of_the_swept_space_at_its_creases(fc):
+    """Where the swept boundary has a crease (the generating instant jumps by more than
+    shapes.CREASE_JUMP between two heights: one sheet takes over from another), the face
+    rounds it off on the tooth's side and stands at most 0.2 µm in the swept space beside it,
+    at 10 × 10 points of the cells at the crease and above and below it, over the meshing
+    range (Table 1 No. 3, flank 1: 0.6 µm in at a quarter cell before, which the cell's
+    middle missed; the forward rest at φ = 0.65 came 17 µrad early on it)."""
+    from freecad.linegear.model import shapes as S
+    p = _params("table1_no3")
+    w = p.driven
+    face, meta = _generated_face(p, 1)
+    j0, j1, l0, l1 = meta["computed"]
+    creases = S._creases(meta["phi"])
+    assert len(creases) >= 5
+    fr = (np.arange(10) + 0.5) / 10
+    cells = {(j + j0, l + l0 + dl) for j, l in creases for dl in (-1, 0, 1)}
+    pts = [(j, l, a, b) for j, l in sorted(cells) if j0 <= j < j1 - 1 and l0 <= l < l1 - 1
+           for a in fr for b in fr]
+    inside, th, h = _inside_swept_space(p, 1, face, meta, pts)
+    # over the meshing range, down to where the driving tip reaches (the root below it is
+    # generated by the tip's virtual continuation)
+    meshing = (th >= w.t_start) & (th <= w.t_end) & (h >= -p.addendum) & np.isfinite(inside)
+    assert meshing.sum() > 300
+    assert float(inside[meshing].max()) <= 2e-4, float(inside[meshing].max())
 
 
 def test_warm_projection_agrees_with_occ(no2_wheels, fc):

@@ -282,6 +282,7 @@ def generated_flank_grid(params: PairParameters, which: int, with_meta: bool = F
         if hi_short:
             thetas, U = np.concatenate([thetas, [thetas[-1] + step]]), np.vstack([U, V[-1:]])
             Phi = np.vstack([Phi, P[-1:]])
+    U, Phi = _across_creases(params, which, thetas, heights, U, Phi)
     U = _fill_rows(U, heights)
     n_th, n_h = len(thetas), len(heights)
     # rows outside on every side, by linear extension: across the tooth by the pad, along it
@@ -297,6 +298,50 @@ def generated_flank_grid(params: PairParameters, which: int, with_meta: bool = F
     meta = {"thetas": thetas, "heights": heights, "U": U, "computed": computed, "phi": Phi}
     pts = _grid_points(params, which, meta)
     return (pts, meta) if with_meta else pts
+
+
+# rad: the generating instant jumps by more than this between two heights of a column where
+# the swept boundary switches between two sheets (a crease; the instant changes by about
+# 0.02 rad from one height to the next elsewhere)
+CREASE_JUMP = 0.2
+
+
+def _creases(Phi):
+    """(j, l) of the cells (computed grid indices) whose generating instant jumps across
+    the height step l → l + 1 by more than CREASE_JUMP: the swept boundary has a crease
+    there, where one generating sheet takes over from another."""
+    with np.errstate(invalid="ignore"):
+        jump = np.abs(np.diff(Phi, axis=1)) > CREASE_JUMP
+    return [(int(j), int(l)) for j, l in zip(*np.nonzero(jump))]
+
+
+def _across_creases(params, which, thetas, heights, U, Phi):
+    """The nodes either side of a crease, measured again with the other side's instant too:
+    the scan of a node can miss the other sheet where it wins by a little (at the tooth ends
+    of Table 1 No. 3 by 9–12 µm); the larger boundary is kept."""
+    from ..core import conjugate as CJ
+    pairs = _creases(Phi)
+    if not pairs:
+        return U, Phi
+    nodes = sorted({(j, l) for j, l in pairs} | {(j, l + 1) for j, l in pairs})
+    other = {}
+    for j, l in pairs:
+        other.setdefault((j, l), []).append(Phi[j, l + 1])
+        other.setdefault((j, l + 1), []).append(Phi[j, l])
+    width = 1 + max(len(v) for v in other.values())
+    centres = np.full((len(nodes), width), np.nan)
+    for k, (j, l) in enumerate(nodes):
+        c = [Phi[j, l]] + other[(j, l)]
+        centres[k, :len(c)] = c
+    jj = np.array([j for j, _ in nodes])
+    ll = np.array([l for _, l in nodes])
+    Uq, inst = CJ.swept_near(params, which, thetas[jj], heights[ll], centres)
+    sign = 1.0 if which == 1 else -1.0
+    U, Phi = U.copy(), Phi.copy()
+    better = np.isfinite(Uq) & (~np.isfinite(U[jj, ll]) | (sign * (Uq - U[jj, ll]) > 0))
+    U[jj[better], ll[better]] = Uq[better]
+    Phi[jj[better], ll[better]] = inst[better]
+    return U, Phi
 
 
 def _grid_points(params, which, meta):
@@ -324,8 +369,10 @@ def _node_parameters(surf, grid):
 
 def _conservative(params, which, surf, meta, cells=None, nodes=None):
     """Check the interpolating surface against the swept boundary at check points of the
-    computed grid cells: every cell's middle, and where ``cells`` (cells that stood in the
-    swept space before) also their quarter points.  A check point is the surface point at
+    computed grid cells: the first time (``cells`` None) every cell's middle, 16 points of the
+    cells at and beside a crease, the quarters of the tip edge; then (``cells``: cell →
+    "fine" for those that stood in the swept space, "middle" for their neighbours) nine
+    points or the middle of those, the tip edge's quarters in both.  A check point is the surface point at
     the cell's parameters; the swept boundary is computed at its own (θ, h).  Returns (U
     offsets along the generatrix, into the tooth, at the corners of every cell where the
     surface stands in the swept space by more than GENERATED_CHECK — None if none does —, the
@@ -336,12 +383,33 @@ def _conservative(params, which, surf, meta, cells=None, nodes=None):
     us, vs = nodes if nodes is not None else _node_parameters(surf, _grid_points(params, which,
                                                                                  meta))
     pts = []                                  # (cell j, cell l, fraction along θ, along h)
+    tip = l1 - 2                              # the cells along the tooth's tip edge
+    # the cells at a crease of the boundary and beside it: the interpolant overshoots the
+    # crease between the check points of a cell's middle (Table 1 No. 3, flank 1 at θ = 0.025:
+    # 0.6 µm into the swept space at a quarter cell beside the crease, the forward rest at
+    # φ = 0.65 came 17 µrad early on it)
+    crease = {(j + j0, l + l0 + dl) for j, l in _creases(meta["phi"])
+              for dl in (-1, 0, 1)} if cells is None else set()
+    fine = (0.125, 0.375, 0.625, 0.875)
     for j in range(j0, j1 - 1):
         for l in range(l0, l1 - 1):
             if cells is None:
-                pts.append((j, l, 0.5, 0.5))
+                if (j, l) in crease:
+                    pts += [(j, l, a, b) for a in fine for b in fine]
+                else:
+                    pts.append((j, l, 0.5, 0.5))
+                if l == tip:
+                    # the tip edge itself (the top node row): a driving flank that slides
+                    # much meets the driven tooth there (120° example, φ = 2.09, reverse:
+                    # 0.27 µm into the swept space between two nodes, 39 µrad early)
+                    pts += [(j, l, a, 1.0) for a in (0.25, 0.5, 0.75)]
+            elif cells.get((j, l)) == "fine":
+                pts += [(j, l, a, b) for a in (0.25, 0.5, 0.75)
+                        for b in ((0.25, 0.5, 0.75, 1.0) if l == tip else (0.25, 0.5, 0.75))]
             elif (j, l) in cells:
-                pts += [(j, l, a, b) for a in (0.25, 0.5, 0.75) for b in (0.25, 0.5, 0.75)]
+                pts.append((j, l, 0.5, 0.5))
+                if l == tip:
+                    pts += [(j, l, a, 1.0) for a in (0.25, 0.5, 0.75)]
     if not pts:
         return None, set()
     cj, cl, fa, fb = (np.array(x) for x in zip(*pts))
@@ -434,8 +502,9 @@ def generated_flank_face(params: PairParameters, which: int) -> Part.Face:
     # rounds off by several µm; an interpolation overshoots them by about as much, which the
     # check takes back
     surf.interpolate([_vectors(row) for row in grid])
-    # the first check at every cell's middle, the next ones at nine points of the cells that
-    # stood in the swept space and their neighbours; the surface's parameters of the nodes
+    # the first check at every cell's middle (more points at creases and the tip edge), the
+    # next ones at nine points of the cells that stood in the swept space and the middles of
+    # their neighbours; the surface's parameters of the nodes
     # barely move with a push, and any surface point is a valid check point, so the first
     # surface's serve throughout
     cells, nodes = None, _node_parameters(surf, grid)
@@ -443,7 +512,11 @@ def generated_flank_face(params: PairParameters, which: int) -> Part.Face:
         push, bad = _conservative(params, which, surf, meta, cells, nodes)
         if push is None:
             break
-        cells = {(j + dj, l + dl) for j, l in bad for dj in (-1, 0, 1) for dl in (-1, 0, 1)}
+        # a push moves the corners of the cells that stood in the swept space, and with them
+        # their neighbours a little: nine points of the first, the middle of the others
+        cells = {(j + dj, l + dl): "middle" for j, l in bad for dj in (-1, 0, 1)
+                 for dl in (-1, 0, 1)}
+        cells.update({c: "fine" for c in bad})
         meta["U"] = meta["U"] + push
         grid = _grid_points(params, which, meta)
         surf = Part.BSplineSurface()
@@ -811,13 +884,11 @@ def build_wheel(params: PairParameters, j: int) -> Part.Shape:
     # cut into pieces along its length (about one per half turn of the tooth)
     flanks = _cutting_flanks(params, j)
     FALLBACK_NOTE.pop(j, None)
-    solid, error = _teeth_attempts(params, j, flanks)
-    if solid is not None:
-        return solid
     if j == 2 and params.driven_flanks == "generated" and _folded(flanks):
         # near a cone apex the swept boundary can fold over itself (Table 1 No. 2 with
-        # t_start ≤ −2): no valid solid has that face, and the split path takes minutes to
-        # find that out.  The paper's swept flanks are built instead, and said so
+        # t_start ≤ −2): no valid solid has that face, and the general fuse of a folded face
+        # takes minutes to fail (measured 67–400 s); the check costs 0.04 s on No. 2.  The
+        # paper's swept flanks are built instead, and said so
         flanks = _cutting_flanks(params, j, "swept")
         solid, error = _teeth_attempts(params, j, flanks)
         if solid is not None:
@@ -828,6 +899,10 @@ def build_wheel(params: PairParameters, j: int) -> Part.Shape:
                 "paper's swept flanks instead (driven_flanks = \"swept\"): run the drive check "
                 "for its interference, or move t_start away from the apex")
             FreeCAD.Console.PrintWarning(f"LineGear: driven wheel: {FALLBACK_NOTE[j]}\n")
+            return solid
+    else:
+        solid, error = _teeth_attempts(params, j, flanks)
+        if solid is not None:
             return solid
     if w.N == 1:        # the split path would repeat the same cut of the one tooth
         raise RuntimeError(f"wheel {j}: could not build a valid solid ({error or 'invalid'})")
