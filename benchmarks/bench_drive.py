@@ -62,17 +62,27 @@ def contact_near_zero_sliding(res, limit=0.005):
     (``model.drive``'s exact contact), over the positions and senses whose carrying meshing
     point lies where |σ| ≤ limit — per position the meshing point nearest its touch (other
     tooth pairs of a contact ratio > 1 rest a fraction of a µm apart), None if none —; the
-    number of such positions where no touch was found on the B-rep)."""
-    worst, missing = None, 0
+    number of such positions where no touch was found on the B-rep; the largest gap [mm] at
+    the meshing point itself (its nearest foot on the driven flank, to the driving solid)
+    at those positions and at the worst one, against the touch level there: where the
+    flanks conform, a gap at M a hundredth of a µm above the touch level puts the first
+    point at the level tens of µm away, or nowhere)."""
+    worst, missing, gap_missing, gap_worst = None, 0, None, None
     for r in res["rows"]:
         for name in ("forward", "reverse"):
-            places = [e for e in r[f"contact_{name}"].get("places", []) if e["sigma"] <= limit]
-            found = [e["offset_mm"] for e in places if "offset_mm" in e]
+            c = r[f"contact_{name}"]
+            places = [e for e in c.get("places", []) if e["sigma"] <= limit]
+            found = [e for e in places if "offset_mm" in e]
             if found:
-                worst = min(found) if worst is None else max(worst, min(found))
+                best = min(found, key=lambda e: e["offset_mm"])
+                if worst is None or best["offset_mm"] > worst:
+                    worst = best["offset_mm"]
+                    gap_worst = (best.get("gap_at_foot_mm"), c.get("touch_level_mm"))
             elif places:
                 missing += 1              # a carrying meshing point there, no touch found
-    return worst, missing
+                g = min(e.get("gap_at_foot_mm", float("inf")) for e in places)
+                gap_missing = g if gap_missing is None else max(gap_missing, g)
+    return worst, missing, gap_missing, gap_worst
 
 
 def main():
@@ -100,7 +110,7 @@ def main():
         build = time.perf_counter() - t0
         res = dr.drive(p, args.steps, wheels=wheels, confirm=True)
         f, r = res["forward"], res["reverse"]
-        near, missing = contact_near_zero_sliding(res)
+        near, missing, gap_missing, gap_worst = contact_near_zero_sliding(res)
 
         def pct(v):
             return "-" if v is None else f"{100 * v:.4f} %"
@@ -120,7 +130,10 @@ def main():
         print(f"  contact from the meshing point: {um(off['forward'])} forward, "
               f"{um(off['reverse'])} reverse (B-rep, or the samples where no walk on the B-rep "
               f"reached the touch); where |σ| ≤ 0.005 (B-rep): {um(near)}"
-              + (f", no touch found at {missing} position(s)" if missing else ""))
+              + (f" (gap at M there {1e3 * gap_worst[0]:.3f} µm, touch level "
+                 f"{1e3 * gap_worst[1]:.3f} µm)" if gap_worst and None not in gap_worst else "")
+              + (f", no touch found at {missing} position(s) (gap at M at most "
+                 f"{1e3 * gap_missing:.3f} µm)" if missing else ""))
         d = res["confirm"]["drive_test"]
         print(f"  B-rep drive test ±{d['turn']:.4f} rad: {d['volume_ahead']:.3g} / "
               f"{d['volume_behind']:.3g} mm³")
