@@ -327,9 +327,14 @@ def test_table1_no2_touches_at_the_meshing_point(no2_drive):
 
 def test_table1_no2_with_backlash_measures_the_design_backlash(fc):
     """Issue 12's backlash target: with a normal backlash j = 0.05 mm (β = j / lever, 3.40
-    mrad of the driven wheel) the backlash measured from the solids lies within 10 % of β at
-    every position (measured at K = 24: 3.16–3.34 mrad), both senses drive, nothing
-    interferes, and the transmission error sits about β/2 either side of the nominal."""
+    mrad of the driven wheel) the backlash measured from the solids lies within 1 % of β at
+    every position (the target asks 10 %; measured at K = 24: 3.390–3.400 mrad), both senses
+    drive, nothing interferes, the rests sit β/2 either side of the nominal, and each
+    sense's transmission error varies by at most 8 µrad over the cycle, as without backlash
+    (measured 4 µrad, K = 24: 0.025 % instant ratio error).  A rest 1.7 mrad from where the
+    touch angles were linearised is measured again from there: before, the distance's second
+    order left the rests up to 40 µrad early (3.31–3.37 mrad, 15 µrad spread at these
+    positions, 0.24 % instant ratio error at K = 24)."""
     from freecad.linegear.model import drive
     p = _params("table1_no2").replace(backlash=0.05)
     r = drive.drive(p, steps=4, confirm=False)
@@ -337,9 +342,12 @@ def test_table1_no2_with_backlash_measures_the_design_backlash(fc):
     assert beta == pytest.approx(3.397e-3, rel=1e-3)
     assert r["positive_drive"] and r["interference_max"] <= 1e-9
     for row in r["rows"]:
-        assert abs(row["backlash"] - beta) <= 0.1 * beta, (row["phi"], row["backlash"], beta)
-        assert row["delta_forward"] == pytest.approx(beta / 2, rel=0.1)
-        assert row["delta_reverse"] == pytest.approx(-beta / 2, rel=0.1)
+        assert abs(row["backlash"] - beta) <= 0.01 * beta, (row["phi"], row["backlash"], beta)
+        assert row["delta_forward"] == pytest.approx(beta / 2, rel=0.01)
+        assert row["delta_reverse"] == pytest.approx(-beta / 2, rel=0.01)
+    for key in ("delta_forward", "delta_reverse"):
+        rests = [row[key] for row in r["rows"]]
+        assert max(rests) - min(rests) <= 8e-6, (key, rests)
 
 
 def test_predicted_recording_analyses_to_the_design_ratio(no2_drive, tmp_path):

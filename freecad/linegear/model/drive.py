@@ -30,7 +30,9 @@ How the range is measured (search on samples, confirm on the B-rep):
    (u, v)); a minimum counts where its point touches the driving solid itself (not only the
    surface of the face it was measured on); the driven wheel is turned there and the exact
    signed distances are checked again (the rest is accepted when no point then lies deeper
-   than ``TOUCH_TOL`` in the driving solid).
+   than ``TOUCH_TOL`` in the driving solid).  A rest far from where the touch angles were
+   linearised (a backlash) is found by measuring the samples again at the sampled rest
+   first (``RELINEARISE``).
 
 Interference at the nominal place: ∫ max(0, −sd) dA over the driven surface near the driving
 one (samples with exact signed distances; OCC's boolean common of solids whose flanks touch
@@ -75,6 +77,12 @@ MAX_REFINE = 2e-3         # rad: largest correction of a sampled rest angle
 CARRY_RATE = 0.2
 REFINE_BAND = 0.03        # mm: samples closer than this (coarse estimate) are refined exactly
 RESTARTS = 2              # rests measured again where nothing carrying touches at the first
+# mm: a rest whose turn from where its touch angles were linearised moves the driven points by
+# more than this (at the mid-range lever) is measured again from there (the second order of a
+# distance over a turn of 2 µm on flanks of curvature 1/mm: 2 nm), at most RELINEARISE_STEPS
+# times
+RELINEARISE = 2e-3
+RELINEARISE_STEPS = 3
 # the touch angle refined continuously from up to SEEDS samples (the limiting one and the next
 # most limiting ones within SEED_WINDOW rad of it, SEED_SPACING mm apart): a sample off the
 # floor of the touch angle's valley, s across it, bounds late by about κ·s²/(2·lever), up to
@@ -310,6 +318,10 @@ class DriveSimulator:
         # coarse distances err by up to about κ·spacing²/8 on a face of curvature κ ≈ 1/r
         self.exact_band = 0.01 + self.s1.spacing ** 2 / (8 * params.r) \
             + params.backlash_angle * self._lever_estimate()
+        # the bands without the backlash's turn: where the samples are measured again at a
+        # sampled rest (RELINEARISE), the turn left is that of a pair without backlash
+        self.rest_band = max(self.exact_band - params.backlash_angle * self.lever,
+                             REFINE_BAND)
         # how far the continuous touch angle may lie from the sampled one where a face of the
         # touch was sampled on the grid: samples h apart there miss the touch point of a face
         # of radius ≥ r by up to (h/√2)²/(2r) in distance, twice that taken as the bound (plus
@@ -338,11 +350,13 @@ class DriveSimulator:
         return R1t @ R2, R1t @ (c2 - d1.origin)
 
     # -- signed distances -----------------------------------------------------------------
-    def _candidates(self, phi: float, delta: float, band: Optional[float] = None):
+    def _candidates(self, phi: float, delta: float, band: Optional[float] = None,
+                    wide: bool = True):
         """Driven samples near the driving surface at (φ, δ) (coarse signed distance below
-        ``band``, default the search band): indices, driving-frame points, coarse signed
-        distances, nearest driving sample."""
-        band = self.band if band is None else max(band, self.band)
+        ``band``, default the search band; ``wide``: at least the search band, which grows
+        with the backlash): indices, driving-frame points, coarse signed distances, nearest
+        driving sample."""
+        band = self.band if band is None else (max(band, self.band) if wide else band)
         R, c = self.driven_to_driving(phi, delta)
         q = self.s2.points @ R.T + c
         lo = self.s1.points.min(axis=0) - band
@@ -404,11 +418,13 @@ class DriveSimulator:
         vel = np.cross(self.u2, x - self.O2) @ d1.rotation       # back to the driving frame
         return np.einsum("ij,ij->i", n_driving, vel)
 
-    def state(self, phi: float, delta: float = 0.0, band: Optional[float] = None):
+    def state(self, phi: float, delta: float = 0.0, band: Optional[float] = None,
+              wide: bool = True):
         """Exact signed distances and rates of the driven points whose coarse distance to the
-        driving surface is below ``band`` (default: the refinement band)."""
+        driving surface is below ``band`` (default: the refinement band; ``wide``: at least
+        the search band)."""
         band = self.band if band is None else band
-        idx, q, sd_c, near, _ = self._candidates(phi, delta, band)
+        idx, q, sd_c, near, _ = self._candidates(phi, delta, band, wide)
         keep = sd_c < band
         idx, q, near = idx[keep], q[keep], near[keep]
         sd, n = self._exact(q, near)
@@ -552,15 +568,31 @@ class DriveSimulator:
             if d is None:
                 out[key], out[f"state_{key}"] = None, st0
                 continue
-            for _restart in range(RESTARTS + 1):
+            for _ in range(RELINEARISE_STEPS):
+                # a sampled rest far from where its touch angle was linearised (a backlash:
+                # 1.7 mrad from the nominal place on No. 2 with j = 0.05 mm): the samples
+                # measured again there before the continuous refinement, which is only as
+                # good as the linearisation (the distance's second order left rests up to
+                # 40 µrad early)
+                if abs(d) * self.lever <= RELINEARISE:
+                    break
+                # near the rest, the band of a pair without backlash
+                st_n = self.state(phi, base + d, self.rest_band, wide=False)
+                d_n, k_n = self._pick(self._bounds(st_n), sense)
+                if d_n is None:
+                    break
+                base, st_b, d, k = base + d, st_n, d_n, k_n
+            for _restart in range(RESTARTS + RELINEARISE_STEPS + 1):
                 delta, st = self._rest_from(phi, base, st_b, d, k, sense)
                 carrying = sense * st["rate"] < -self.carry_rate
-                if (carrying & (st["sd"] <= CONTACT_TOL)).any():
+                touching = (carrying & (st["sd"] <= CONTACT_TOL)).any()
+                if touching and abs(delta - base) * self.lever <= RELINEARISE:
                     break
                 # nothing carrying touches at this rest: the bound came from a point whose
                 # distance is far from linear in δ (its nearest driving face changes on the
-                # way: a driven tooth corner passing the mate's tip cone); measured again from
-                # there, the flanks' own bound is found
+                # way: a driven tooth corner passing the mate's tip cone); or the refined
+                # rest lies far from where the touch angles were linearised.  Measured again
+                # from there
                 st_n = self.state(phi, delta, self.exact_band)
                 d_n, k_n = self._pick(self._bounds(st_n), sense)
                 if d_n is None:
