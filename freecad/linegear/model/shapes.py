@@ -372,8 +372,8 @@ def _conservative(params, which, surf, meta, cells=None, nodes=None):
     computed grid cells: the first time (``cells`` None) every cell's middle, 16 points of the
     cells at and beside a crease, the quarters of the tip edge; then (``cells``: cell →
     "fine" for those that stood in the swept space, "middle" for their neighbours) nine
-    points or the middle of those, the tip edge's quarters in both.  A check point is the surface point at
-    the cell's parameters; the swept boundary is computed at its own (θ, h).  Returns (U
+    points or the middle of those, the tip edge's quarters in both.  A check point is the
+    surface point at the cell's parameters; the swept boundary is computed at its own (θ, h).  Returns (U
     offsets along the generatrix, into the tooth, at the corners of every cell where the
     surface stands in the swept space by more than GENERATED_CHECK — None if none does —, the
     set of those cells)."""
@@ -401,7 +401,7 @@ def _conservative(params, which, surf, meta, cells=None, nodes=None):
                 if l == tip:
                     # the tip edge itself (the top node row): a driving flank that slides
                     # much meets the driven tooth there (120° example, φ = 2.09, reverse:
-                    # 0.27 µm into the swept space between two nodes, 39 µrad early)
+                    # 0.63 µm into the swept space between two nodes, 39 µrad early)
                     pts += [(j, l, a, 1.0) for a in (0.25, 0.5, 0.75)]
             elif cells.get((j, l)) == "fine":
                 pts += [(j, l, a, b) for a in (0.25, 0.5, 0.75)
