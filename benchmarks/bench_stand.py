@@ -8,7 +8,8 @@ For each design (default: Table 1 No. 2 and the θ0 = 60°/120° examples): the 
 LineGearStand in a document (its recompute: the stand alone, the wheels stay), and the
 measurements of model.stand.measure — the least distance from the stand to each wheel over a
 full turn in K positions (default 12), the bearing seats' deviation from the pair's axes,
-validity.  Each time is the best of ``--repeat`` runs (default 3): the machines are shared.
+validity; and how long the layout takes to refuse a stand that cannot fit (the parallel
+example).  Each time is the best of ``--repeat`` runs (default 3): the machines are shared.
 """
 import argparse
 import math
@@ -25,7 +26,7 @@ import FreeCAD  # noqa: E402
 
 from bench_rebuild import best  # noqa: E402
 from freecad.linegear import model  # noqa: E402
-from freecad.linegear.core import load_design  # noqa: E402
+from freecad.linegear.core import DesignError, load_design  # noqa: E402
 from freecad.linegear.core import stand as ST  # noqa: E402
 from freecad.linegear.model import shapes  # noqa: E402
 from freecad.linegear.model import stand as MS  # noqa: E402
@@ -83,6 +84,18 @@ def main(argv=None):
                   f"{w['least_distance_mm']:8.4f} mm (stand clearance "
                   f"{p.value('stand_clearance'):g}); {ax['seats']} seats, axis deviation "
                   f"{ax['max_deviation_mm']:.2e} mm over 1 m")
+    # a stand that cannot be laid out: the chains run side by side (parallel axes, 24 mm
+    # apart) and are pushed back to PUSH_MAX before the refusal names the motor size
+    p = load_design(os.path.join(ROOT, "examples", "parallel_0deg.toml"))
+
+    def refuse():
+        try:
+            ST.layout(p)
+        except DesignError as e:
+            return e.parameter
+        return None
+    t_refuse, which = best(refuse, a.repeat)
+    print(f"parallel_0deg.toml: layout refused ({which}) in {t_refuse:.2f} s")
     return 0
 
 

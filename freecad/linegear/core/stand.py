@@ -28,6 +28,7 @@ moves back along its axis (the driven chain when the two chains meet) in ``PUSH_
 """
 from __future__ import annotations
 
+import functools
 import math
 from typing import Dict, List, NamedTuple, Optional, Tuple
 
@@ -243,9 +244,30 @@ def plate_box(p: PairParameters, plate: Plate) -> Box:
                       (plate.z0, plate.z1))
 
 
+@functools.lru_cache(maxsize=8)
+def _outline(p: PairParameters, k: int):
+    """Wheel k's profiles (``wheel_polygons``), their (ρ, z) bounding rectangle and frame,
+    once per design: the layout asks for them at every step of every chain."""
+    polys = tuple(np.asarray(poly, dtype=float) for poly in wheel_polygons(p, k))
+    lo = np.min([poly.min(axis=0) for poly in polys], axis=0)
+    hi = np.max([poly.max(axis=0) for poly in polys], axis=0)
+    return polys, lo, hi, S.wheel_frame(p, k)
+
+
 def _clear_of_wheel(p, box: Box, k: int, gap: float) -> bool:
     pts, pad = box.surface_points()
-    return bool(wheel_distance(p, k, pts).min() >= gap + pad)
+    polys, lo, hi, (origin, rot) = _outline(p, k)
+    q = (pts - origin) @ rot
+    hp = np.stack([np.hypot(q[:, 0], q[:, 1]), q[:, 2]], axis=-1)
+    # the distance to the (ρ, z) rectangle around the profiles bounds the distance to them
+    # from below: only the points nearer than the clearance to it are measured
+    out = np.hypot(np.maximum(0.0, np.maximum(lo[0] - hp[:, 0], hp[:, 0] - hi[0])),
+                   np.maximum(0.0, np.maximum(lo[1] - hp[:, 1], hp[:, 1] - hi[1])))
+    near = out < gap + pad
+    if not near.any():
+        return True
+    d = np.min([polygon_distance(hp[near], poly) for poly in polys], axis=0)
+    return bool(d.min() >= gap + pad)
 
 
 def _named(p, chain, j):
