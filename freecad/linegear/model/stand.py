@@ -125,28 +125,68 @@ def line_deviation(point, direction, origin, axis) -> float:
     return worst
 
 
-def _box_gap(a, b) -> float:
-    """Distance between two bounding boxes (0 when they overlap): a lower bound of the
-    distance between what they hold."""
-    dx = max(0.0, a.XMin - b.XMax, b.XMin - a.XMax)
-    dy = max(0.0, a.YMin - b.YMax, b.YMin - a.YMax)
-    dz = max(0.0, a.ZMin - b.ZMax, b.ZMin - a.ZMax)
-    return math.sqrt(dx * dx + dy * dy + dz * dz)
+def _boxes(faces) -> np.ndarray:
+    """(faces, 2, 3): the lower and upper corners of the faces' bounding boxes."""
+    out = np.empty((len(faces), 2, 3))
+    for m, f in enumerate(faces):
+        bb = f.BoundBox
+        out[m] = ((bb.XMin, bb.YMin, bb.ZMin), (bb.XMax, bb.YMax, bb.ZMax))
+    return out
+
+
+def _planes(faces):
+    """(indices of the planar faces, a point of each plane, its unit normal)."""
+    idx, pts, normals = [], [], []
+    for m, f in enumerate(faces):
+        surf = f.Surface
+        if isinstance(surf, Part.Plane):
+            n = surf.Axis
+            idx.append(m)
+            pts.append((surf.Position.x, surf.Position.y, surf.Position.z))
+            normals.append((n.x / n.Length, n.y / n.Length, n.z / n.Length))
+    return np.array(idx, dtype=int), np.array(pts).reshape(-1, 3), \
+        np.array(normals).reshape(-1, 3)
+
+
+_CORNERS = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])
+
+
+def _plane_gaps(planes, boxes) -> np.ndarray:
+    """(planar faces, boxes): the distance from each planar face's whole plane to each box
+    (0 where the plane cuts it) — a lower bound of the distance from the face, which lies in
+    its plane, to what the box holds."""
+    idx, p0, n = planes
+    corners = np.where(_CORNERS[None, :, :] == 0, boxes[:, None, 0, :],
+                       boxes[:, None, 1, :])                     # (boxes, 8, 3)
+    d = np.einsum("bcx,px->pbc", corners, n) - np.einsum("px,px->p", p0, n)[:, None, None]
+    one_side = (d > 0).all(axis=2) | (d < 0).all(axis=2)
+    return np.where(one_side, np.abs(d).min(axis=2), 0.0)
 
 
 def least_distance(a, b) -> float:
-    """Least distance between two shapes, face pair by face pair in the order of their
-    bounding boxes' distance, skipping pairs whose boxes are farther than the best found
-    (BRepExtrema on whole wheels takes tens of seconds; this, a fraction of one)."""
-    fa = [(f, f.BoundBox) for f in a.Faces]
-    fb = [(f, f.BoundBox) for f in b.Faces]
-    pairs = sorted(((_box_gap(ba, bb), i, k) for i, (_f, ba) in enumerate(fa)
-                    for k, (_g, bb) in enumerate(fb)))
+    """Least distance between two shapes, face pair by face pair in the order of a lower
+    bound of their distance, skipping pairs whose bound is beyond the best found
+    (BRepExtrema on whole wheels takes tens of seconds; this, a fraction of one).  The bound:
+    the distance between the faces' bounding boxes, and where a face is planar the distance
+    from its plane to the other face's box (the stand's plates face the wheels' end faces
+    across a gap the boxes do not see, and OCC 7.8 takes up to 0.1 s a pair of faces)."""
+    fa, fb = a.Faces, b.Faces
+    ba, bb = _boxes(fa), _boxes(fb)
+    gap = np.sqrt(np.sum(np.maximum(0.0, np.maximum(ba[:, None, 0] - bb[None, :, 1],
+                                                    bb[None, :, 0] - ba[:, None, 1])) ** 2,
+                         axis=-1))                               # (faces of a, faces of b)
+    pa, pb = _planes(fa), _planes(fb)
+    if len(pa[0]):
+        gap[pa[0], :] = np.maximum(gap[pa[0], :], _plane_gaps(pa, bb))
+    if len(pb[0]):
+        gap[:, pb[0]] = np.maximum(gap[:, pb[0]], _plane_gaps(pb, ba).T)
+    order = np.argsort(gap, axis=None, kind="stable")
     best = math.inf
-    for gap, i, k in pairs:
-        if gap >= best:
+    for flat in order:
+        i, k = divmod(int(flat), len(fb))
+        if gap[i, k] >= best:
             break
-        best = min(best, fa[i][0].distToShape(fb[k][0])[0])
+        best = min(best, fa[i].distToShape(fb[k])[0])
     return float(best)
 
 
