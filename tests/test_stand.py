@@ -186,3 +186,39 @@ def test_export_refuses_a_stand_that_cannot_fit(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1, r.stderr
     assert "stand.motor_size = 42.3" in lines[0] and "allowed:" in lines[0]
+
+
+def test_least_distance_bounds_never_exceed_the_distance(fc):
+    """The lower bounds by which stand.least_distance orders and skips face pairs — a planar
+    face's plane against a box, a cylindrical face's radius against the box's range of
+    distances from its axis — never exceed OCC's distance from the face to a solid box (200
+    random boxes around a bounded plane and a cylinder), are positive where a box stands
+    clear, and the least distance between a stand-like plate with a bore and a wheel-like
+    disc equals the smallest over all face pairs."""
+    import FreeCAD
+    import Part
+    from freecad.linegear.model import stand as MS
+    V = FreeCAD.Vector
+    plane = Part.makePlane(20, 10, V(-10, -5, 0), V(0.3, 0.2, 1))
+    cyl = Part.makeCylinder(4.0, 12.0, V(1, 2, -6), V(0.2, -0.1, 1)).Faces[0]
+    assert isinstance(cyl.Surface, Part.Cylinder)
+    rng = np.random.default_rng(7)
+    faces = [plane, cyl]
+    clear = 0
+    for _ in range(100):
+        lo = rng.uniform(-15, 12, 3)
+        size = rng.uniform(0.5, 6, 3)
+        box = Part.makeBox(*size, V(*lo))
+        boxes = MS._boxes([box])
+        bounds = [MS._plane_gaps(MS._planes(faces), boxes)[0, 0],
+                  MS._cylinder_gaps(MS._cylinders(faces), boxes)[0, 0]]
+        for face, bound in zip(faces, bounds):
+            d = face.distToShape(box)[0]
+            assert bound <= d + 1e-9, (bound, d, lo, size)
+            clear += bound > 0
+    assert clear > 50
+    plate = Part.makeBox(40, 40, 5, V(-20, -20, 8)).cut(Part.makeCylinder(3, 5, V(0, 0, 8)))
+    disc = Part.makeCylinder(15, 4, V(2, 1, 0)).cut(Part.makeCylinder(2, 4, V(2, 1, 0)))
+    exhaustive = min(f.distToShape(g)[0] for f in plate.Faces for g in disc.Faces)
+    assert MS.least_distance(plate, disc) == pytest.approx(exhaustive, abs=1e-9)
+    assert MS.least_distance(plate, disc) == pytest.approx(4.0, abs=1e-9)

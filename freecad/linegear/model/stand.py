@@ -163,13 +163,66 @@ def _plane_gaps(planes, boxes) -> np.ndarray:
     return np.where(one_side, np.abs(d).min(axis=2), 0.0)
 
 
+def _cylinders(faces):
+    """(indices of the cylindrical faces, a point of each axis, its unit direction, radius)."""
+    idx, pts, dirs, radii = [], [], [], []
+    for m, f in enumerate(faces):
+        surf = f.Surface
+        if isinstance(surf, Part.Cylinder):
+            ax = surf.Axis
+            idx.append(m)
+            pts.append((surf.Center.x, surf.Center.y, surf.Center.z))
+            dirs.append((ax.x / ax.Length, ax.y / ax.Length, ax.z / ax.Length))
+            radii.append(surf.Radius)
+    return np.array(idx, dtype=int), np.array(pts).reshape(-1, 3), \
+        np.array(dirs).reshape(-1, 3), np.array(radii, dtype=float)
+
+
+def _cylinder_gaps(cylinders, boxes, iterations=60) -> np.ndarray:
+    """(cylindrical faces, boxes): a lower bound of the distance from each cylindrical face to
+    what each box holds.  The face lies at radius R from its axis and every point of the box
+    between the box's least and largest distance from that axis (the least by a golden
+    section along the axis over the box's span: the distance from a point of a line to a box
+    is convex along it; the largest at a corner), so the radial difference bounds the
+    distance.  0 where R lies within that range."""
+    idx, c, u, R = cylinders
+    corners = np.where(_CORNERS[None, :, :] == 0, boxes[:, None, 0, :],
+                       boxes[:, None, 1, :])                     # (boxes, 8, 3)
+    rel = corners[None, :, :, :] - c[:, None, None, :]           # (cyl, boxes, 8, 3)
+    along = np.einsum("qbcx,qx->qbc", rel, u)
+    radial = rel - along[..., None] * u[:, None, None, :]
+    r_max = np.sqrt(np.einsum("qbcx,qbcx->qbc", radial, radial)).max(axis=2)
+
+    def to_box(t):                     # distance from the axis point at t to each box
+        p = c[:, None, :] + t[..., None] * u[:, None, :]         # (cyl, boxes, 3)
+        out = np.maximum(0.0, np.maximum(boxes[None, :, 0, :] - p, p - boxes[None, :, 1, :]))
+        return np.sqrt(np.einsum("qbx,qbx->qb", out, out))
+    lo, hi = along.min(axis=2), along.max(axis=2)
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+    f1, f2 = to_box(x1), to_box(x2)
+    for _ in range(iterations):
+        left = f1 <= f2                # the minimum lies in [lo, x2], else in [x1, hi]
+        hi, lo = np.where(left, x2, hi), np.where(left, lo, x1)
+        new = np.where(left, hi - g * (hi - lo), lo + g * (hi - lo))
+        f_new = to_box(new)
+        x1, x2 = np.where(left, new, x2), np.where(left, x1, new)
+        f1, f2 = np.where(left, f_new, f2), np.where(left, f1, f_new)
+    # the distance changes by at most the step along the (unit) axis: over the last bracket
+    # it is nowhere below its value at an end less the bracket's width
+    r_min = np.maximum(0.0, np.maximum(to_box(lo), to_box(hi)) - (hi - lo))
+    Rq = R[:, None]
+    return np.maximum(0.0, np.maximum(r_min - Rq, Rq - r_max))
+
+
 def least_distance(a, b) -> float:
     """Least distance between two shapes, face pair by face pair in the order of a lower
     bound of their distance, skipping pairs whose bound is beyond the best found
     (BRepExtrema on whole wheels takes tens of seconds; this, a fraction of one).  The bound:
-    the distance between the faces' bounding boxes, and where a face is planar the distance
-    from its plane to the other face's box (the stand's plates face the wheels' end faces
-    across a gap the boxes do not see, and OCC 7.8 takes up to 0.1 s a pair of faces)."""
+    the distance between the faces' bounding boxes, where a face is planar the distance from
+    its plane to the other face's box, and where it is cylindrical the difference of its
+    radius from the box's distances to its axis (the stand's plates and seats face the
+    wheels across gaps the boxes do not see, and OCC 7.8 takes 0.1–0.4 s a pair of faces)."""
     fa, fb = a.Faces, b.Faces
     ba, bb = _boxes(fa), _boxes(fb)
     gap = np.sqrt(np.sum(np.maximum(0.0, np.maximum(ba[:, None, 0] - bb[None, :, 1],
@@ -180,6 +233,11 @@ def least_distance(a, b) -> float:
         gap[pa[0], :] = np.maximum(gap[pa[0], :], _plane_gaps(pa, bb))
     if len(pb[0]):
         gap[:, pb[0]] = np.maximum(gap[:, pb[0]], _plane_gaps(pb, ba).T)
+    ca, cb = _cylinders(fa), _cylinders(fb)
+    if len(ca[0]):
+        gap[ca[0], :] = np.maximum(gap[ca[0], :], _cylinder_gaps(ca, bb))
+    if len(cb[0]):
+        gap[:, cb[0]] = np.maximum(gap[:, cb[0]], _cylinder_gaps(cb, ba).T)
     order = np.argsort(gap, axis=None, kind="stable")
     best = math.inf
     for flat in order:
