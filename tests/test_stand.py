@@ -193,7 +193,7 @@ def test_least_distance_bounds_never_exceed_the_distance(fc):
     face's plane against a box, a cylindrical face's radius against the box's range of
     distances from its axis — never exceed OCC's distance from the face to a solid box (200
     random boxes around a bounded plane and a cylinder), are positive where a box stands
-    clear, and the least distance between a stand-like plate with a bore and a wheel-like
+    clear; a B-spline face's pieces hold it; and the least distance between a stand-like plate with a bore and a wheel-like
     disc equals the smallest over all face pairs."""
     import FreeCAD
     import Part
@@ -217,6 +217,19 @@ def test_least_distance_bounds_never_exceed_the_distance(fc):
             assert bound <= d + 1e-9, (bound, d, lo, size)
             clear += bound > 0
     assert clear > 50
+    # a B-spline face's pieces (boxes of blocks of its poles) hold every point of it
+    surf = Part.BSplineSurface()
+    surf.interpolate([[V(x, 3 * np.sin(0.5 * x + 0.3 * y), y + 0.2 * x * x) for y in range(9)]
+                      for x in range(12)])
+    face = Part.Face(surf)
+    owner, pieces = MS._pieces([face])
+    assert len(pieces) > 4 and (owner == 0).all()
+    u0, u1, v0, v1 = face.ParameterRange
+    for u in np.linspace(u0, u1, 23):
+        for v in np.linspace(v0, v1, 17):
+            q = face.valueAt(u, v)
+            q = np.array([q.x, q.y, q.z])
+            assert ((pieces[:, 0] <= q + 1e-9) & (q <= pieces[:, 1] + 1e-9)).all(axis=1).any()
     plate = Part.makeBox(40, 40, 5, V(-20, -20, 8)).cut(Part.makeCylinder(3, 5, V(0, 0, 8)))
     disc = Part.makeCylinder(15, 4, V(2, 1, 0)).cut(Part.makeCylinder(2, 4, V(2, 1, 0)))
     exhaustive = min(f.distToShape(g)[0] for f in plate.Faces for g in disc.Faces)

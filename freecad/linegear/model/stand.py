@@ -134,6 +134,63 @@ def _boxes(faces) -> np.ndarray:
     return out
 
 
+PIECES = 4      # a B-spline face's poles in up to PIECES × PIECES blocks, a box each
+
+
+def _pole_blocks(poles, du: int, dv: int) -> np.ndarray:
+    """(blocks, 2, 3): boxes of overlapping blocks of a B-spline surface's poles (nu, nv, 3)
+    that together hold the surface: the span m of a direction of degree p depends on poles
+    m − p … m only, and lies in their convex hull (positive weights), so blocks of up to
+    PIECES consecutive spans, with the p poles before them, cover it."""
+    def groups(n, p):
+        k = max(1, math.ceil((n - p) / PIECES))
+        return [(m0 - p, min(m0 + k, n)) for m0 in range(p, n, k)]
+    out = []
+    for a, b in groups(poles.shape[0], du):
+        for c, d in groups(poles.shape[1], dv):
+            block = poles[a:b, c:d].reshape(-1, 3)
+            out.append((block.min(axis=0), block.max(axis=0)))
+    return np.array(out).reshape(-1, 2, 3)
+
+
+def pole_arrays(faces):
+    """Per face, (poles (nu, nv, 3), u degree, v degree) of a non-periodic B-spline face, or
+    None: read once for a shape measured at many rotations (``least_distance``'s
+    ``b_poles``)."""
+    out = []
+    for f in faces:
+        surf = f.Surface
+        if isinstance(surf, Part.BSplineSurface) and not (surf.isUPeriodic()
+                                                          or surf.isVPeriodic()):
+            poles = np.array([[(q.x, q.y, q.z) for q in row] for row in surf.getPoles()])
+            out.append((poles, surf.UDegree, surf.VDegree))
+        else:
+            out.append(None)
+    return out
+
+
+def _pieces(faces, poles=None):
+    """(face index of each piece, (pieces, 2, 3) boxes): one box per face, or for a B-spline
+    face its pole blocks' boxes cut to the face's own (a helical flank's one box reaches the
+    stand's seats and plates, its blocks keep their distance).  Pieces of a face are
+    consecutive.  ``poles``: ``pole_arrays`` of these faces, if known."""
+    owner, boxes = [], []
+    whole = _boxes(faces)
+    poles = pole_arrays(faces) if poles is None else poles
+    for m, entry in enumerate(poles):
+        sub = None
+        if entry is not None:
+            sub = _pole_blocks(*entry)
+            sub = np.stack([np.maximum(sub[:, 0], whole[m, 0]),
+                            np.minimum(sub[:, 1], whole[m, 1])], axis=1)
+            sub = sub[(sub[:, 0] <= sub[:, 1]).all(axis=1)]
+        if sub is None or not len(sub):
+            sub = whole[m:m + 1]
+        owner += [m] * len(sub)
+        boxes.append(sub)
+    return np.array(owner, dtype=int), np.concatenate(boxes)
+
+
 def _planes(faces):
     """(indices of the planar faces, a point of each plane, its unit normal)."""
     idx, pts, normals = [], [], []
@@ -215,29 +272,39 @@ def _cylinder_gaps(cylinders, boxes, iterations=60) -> np.ndarray:
     return np.maximum(0.0, np.maximum(r_min - Rq, Rq - r_max))
 
 
-def least_distance(a, b) -> float:
+def least_distance(a, b, b_poles=None) -> float:
     """Least distance between two shapes, face pair by face pair in the order of a lower
     bound of their distance, skipping pairs whose bound is beyond the best found
     (BRepExtrema on whole wheels takes tens of seconds; this, a fraction of one).  The bound:
-    the distance between the faces' bounding boxes, where a face is planar the distance from
-    its plane to the other face's box, and where it is cylindrical the difference of its
-    radius from the box's distances to its axis (the stand's plates and seats face the
-    wheels across gaps the boxes do not see, and OCC 7.8 takes 0.1–0.4 s a pair of faces)."""
+    the distance between the faces' bounding boxes (a B-spline face's: the boxes of blocks of
+    its poles, ``_pieces``), where a face is planar the distance from its plane to the other
+    face's boxes, and where it is cylindrical the difference of its radius from the boxes'
+    distances to its axis (the stand's plates and seats face the wheels across gaps one
+    box does not see, and OCC 7.8 takes 0.1–0.4 s a pair of faces).  ``b_poles``: the
+    ``pole_arrays`` of b's faces where already known."""
     fa, fb = a.Faces, b.Faces
-    ba, bb = _boxes(fa), _boxes(fb)
+    (oa, ba), (ob, bb) = _pieces(fa), _pieces(fb, b_poles)
     gap = np.sqrt(np.sum(np.maximum(0.0, np.maximum(ba[:, None, 0] - bb[None, :, 1],
                                                     bb[None, :, 0] - ba[:, None, 1])) ** 2,
-                         axis=-1))                               # (faces of a, faces of b)
-    pa, pb = _planes(fa), _planes(fb)
-    if len(pa[0]):
-        gap[pa[0], :] = np.maximum(gap[pa[0], :], _plane_gaps(pa, bb))
-    if len(pb[0]):
-        gap[:, pb[0]] = np.maximum(gap[:, pb[0]], _plane_gaps(pb, ba).T)
-    ca, cb = _cylinders(fa), _cylinders(fb)
-    if len(ca[0]):
-        gap[ca[0], :] = np.maximum(gap[ca[0], :], _cylinder_gaps(ca, bb))
-    if len(cb[0]):
-        gap[:, cb[0]] = np.maximum(gap[:, cb[0]], _cylinder_gaps(cb, ba).T)
+                         axis=-1))                             # (pieces of a, pieces of b)
+    for (idx, *_rest), owner, other, bounds in (
+            (_planes(fa), oa, bb, _plane_gaps), (_cylinders(fa), oa, bb, _cylinder_gaps)):
+        if len(idx):
+            rows = np.searchsorted(idx, owner)                 # the face's row in the bound
+            has = (rows < len(idx)) & (idx[np.minimum(rows, len(idx) - 1)] == owner)
+            g = bounds((idx, *_rest), other)
+            gap[has] = np.maximum(gap[has], g[rows[has]])
+    for (idx, *_rest), owner, other, bounds in (
+            (_planes(fb), ob, ba, _plane_gaps), (_cylinders(fb), ob, ba, _cylinder_gaps)):
+        if len(idx):
+            cols = np.searchsorted(idx, owner)
+            has = (cols < len(idx)) & (idx[np.minimum(cols, len(idx) - 1)] == owner)
+            g = bounds((idx, *_rest), other)                   # (faces of b, pieces of a)
+            gap[:, has] = np.maximum(gap[:, has], g[cols[has]].T)
+    # a face pair's bound: the least over its pieces' pairs
+    starts_a = np.r_[0, np.nonzero(np.diff(oa))[0] + 1]
+    starts_b = np.r_[0, np.nonzero(np.diff(ob))[0] + 1]
+    gap = np.minimum.reduceat(np.minimum.reduceat(gap, starts_a, axis=0), starts_b, axis=1)
     order = np.argsort(gap, axis=None, kind="stable")
     best = math.inf
     for flat in order:
@@ -246,6 +313,13 @@ def least_distance(a, b) -> float:
             break
         best = min(best, fa[i].distToShape(fb[k])[0])
     return float(best)
+
+
+def _turn(axis, angle) -> np.ndarray:
+    """Rotation matrix about the unit ``axis`` by ``angle`` (Rodrigues)."""
+    u = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
 
 
 def measure(params, stand_solid, wheels, angles=12, stand=None) -> Dict[str, object]:
@@ -259,10 +333,15 @@ def measure(params, stand_solid, wheels, angles=12, stand=None) -> Dict[str, obj
     for (name, j), wheel in zip(((k, v) for v, k in ST.ROLES.items()), wheels):
         origin, axis = ST.axis_of(params, j)
         least = math.inf
+        # the wheel's poles read once, turned with it (the turned copy's faces keep their order)
+        poles = pole_arrays(wheel.Faces)
         for k in range(angles):
             w = wheel.copy()
             w.rotate(V(*origin), V(*axis), 360.0 * k / angles)
-            d = least_distance(stand_solid, w)
+            rot = _turn(axis, 2.0 * math.pi * k / angles)
+            turned = [None if e is None else ((e[0] - origin) @ rot.T + origin, e[1], e[2])
+                      for e in poles]
+            d = least_distance(stand_solid, w, turned)
             if d <= 1e-9:
                 common = stand_solid.common(w).Volume
                 d = -common if common > 1e-9 else 0.0
