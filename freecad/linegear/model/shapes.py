@@ -369,12 +369,11 @@ def _node_parameters(surf, grid):
 
 def _conservative(params, which, surf, meta, cells=None, nodes=None):
     """Check the interpolating surface against the swept boundary at check points of the
-    computed grid cells: the first time (``cells`` None) every cell's middle, 16 points of the
-    cells at and beside a crease, the quarters of the tip edge; then (``cells``: cell →
-    "fine" for those that stood in the swept space, "middle" for their neighbours) nine
-    points or the middle of those, the tip edge's quarters in both.  A check point is the
-    surface point at the cell's parameters; the swept boundary is computed at its own (θ, h).  Returns (U
-    offsets along the generatrix, into the tooth, at the corners of every cell where the
+    computed grid cells, by the kind of each (``cells``: cell → kind, cells absent skipped):
+    "middle" its middle, "fine" nine points, "crease" 16 points; along the tip edge also its
+    quarters.  The first time (``cells`` None) every cell is checked, the cells at and beside
+    a crease as "crease".  A check point is the surface point at the cell's parameters; the
+    swept boundary is computed at its own (θ, h).  Returns (U offsets along the generatrix, into the tooth, at the corners of every cell where the
     surface stands in the swept space by more than GENERATED_CHECK — None if none does —, the
     set of those cells)."""
     from ..core import conjugate as CJ
@@ -388,28 +387,23 @@ def _conservative(params, which, surf, meta, cells=None, nodes=None):
     # crease between the check points of a cell's middle (Table 1 No. 3, flank 1 at θ = 0.025:
     # 0.6 µm into the swept space at a quarter cell beside the crease, the forward rest at
     # φ = 0.65 came 17 µrad early on it)
-    crease = {(j + j0, l + l0 + dl) for j, l in _creases(meta["phi"])
-              for dl in (-1, 0, 1)} if cells is None else set()
-    fine = (0.125, 0.375, 0.625, 0.875)
+    if cells is None:
+        crease = {(j + j0, l + l0 + dl) for j, l in _creases(meta["phi"]) for dl in (-1, 0, 1)}
+        cells = {(j, l): "crease" if (j, l) in crease else "middle"
+                 for j in range(j0, j1 - 1) for l in range(l0, l1 - 1)}
+    quarters = (0.25, 0.5, 0.75)
+    fractions = {"crease": (0.125, 0.375, 0.625, 0.875), "fine": quarters, "middle": (0.5,)}
     for j in range(j0, j1 - 1):
         for l in range(l0, l1 - 1):
-            if cells is None:
-                if (j, l) in crease:
-                    pts += [(j, l, a, b) for a in fine for b in fine]
-                else:
-                    pts.append((j, l, 0.5, 0.5))
-                if l == tip:
-                    # the tip edge itself (the top node row): a driving flank that slides
-                    # much meets the driven tooth there (120° example, φ = 2.09, reverse:
-                    # 0.63 µm into the swept space between two nodes, 39 µrad early)
-                    pts += [(j, l, a, 1.0) for a in (0.25, 0.5, 0.75)]
-            elif cells.get((j, l)) == "fine":
-                pts += [(j, l, a, b) for a in (0.25, 0.5, 0.75)
-                        for b in ((0.25, 0.5, 0.75, 1.0) if l == tip else (0.25, 0.5, 0.75))]
-            elif (j, l) in cells:
-                pts.append((j, l, 0.5, 0.5))
-                if l == tip:
-                    pts += [(j, l, a, 1.0) for a in (0.25, 0.5, 0.75)]
+            kind = cells.get((j, l))
+            if kind is None:
+                continue
+            pts += [(j, l, a, b) for a in fractions[kind] for b in fractions[kind]]
+            if l == tip:
+                # the tip edge itself (the top node row): a driving flank that slides much
+                # meets the driven tooth there (120° example, φ = 2.09, reverse: 0.63 µm into
+                # the swept space between two nodes, 39 µrad early)
+                pts += [(j, l, a, 1.0) for a in quarters]
     if not pts:
         return None, set()
     cj, cl, fa, fb = (np.array(x) for x in zip(*pts))
