@@ -210,8 +210,8 @@ def test_least_distance_bounds_never_exceed_the_distance(fc):
         size = rng.uniform(0.5, 6, 3)
         box = Part.makeBox(*size, V(*lo))
         boxes = MS._boxes([box])
-        bounds = [MS._plane_gaps(MS._planes(faces), boxes)[0, 0],
-                  MS._cylinder_gaps(MS._cylinders(faces), boxes)[0, 0]]
+        planes, cylinders = MS._surfaces(faces)
+        bounds = [MS._plane_gaps(planes, boxes)[0, 0], MS._cylinder_gaps(cylinders, boxes)[0, 0]]
         for face, bound in zip(faces, bounds):
             d = face.distToShape(box)[0]
             assert bound <= d + 1e-9, (bound, d, lo, size)

@@ -121,13 +121,29 @@ def wheel_polygons(p: PairParameters, j: int) -> List[np.ndarray]:
     return [S.profile(p, j), S.ring_profile(p, j)]
 
 
+@functools.lru_cache(maxsize=8)
+def _outline(p: PairParameters, j: int):
+    """Wheel j's profiles (``wheel_polygons``), their (ρ, z) bounding rectangle (lower and
+    upper corner) and the wheel's frame, once per design: the layout asks for them at every
+    step of every chain."""
+    polys = tuple(np.asarray(poly, dtype=float) for poly in wheel_polygons(p, j))
+    lo = np.min([poly.min(axis=0) for poly in polys], axis=0)
+    hi = np.max([poly.max(axis=0) for poly in polys], axis=0)
+    return polys, lo, hi, S.wheel_frame(p, j)
+
+
+def _halfplane(p: PairParameters, j: int, pts) -> np.ndarray:
+    """(ρ, z) of assembly points in wheel j's axial half-planes."""
+    origin, rot = _outline(p, j)[3]
+    q = (np.asarray(pts, dtype=float) - origin) @ rot
+    return np.stack([np.hypot(q[:, 0], q[:, 1]), q[:, 2]], axis=-1)
+
+
 def wheel_distance(p: PairParameters, j: int, pts) -> np.ndarray:
     """Distance of assembly points to wheel j's envelope, exact for the solid of revolution
     of its profiles (negative inside): the distance in the point's axial half-plane."""
-    origin, rot = S.wheel_frame(p, j)
-    q = (np.asarray(pts, dtype=float) - origin) @ rot
-    hp = np.stack([np.hypot(q[:, 0], q[:, 1]), q[:, 2]], axis=-1)
-    return np.min([polygon_distance(hp, poly) for poly in wheel_polygons(p, j)], axis=0)
+    hp = _halfplane(p, j, pts)
+    return np.min([polygon_distance(hp, poly) for poly in _outline(p, j)[0]], axis=0)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -244,30 +260,16 @@ def plate_box(p: PairParameters, plate: Plate) -> Box:
                       (plate.z0, plate.z1))
 
 
-@functools.lru_cache(maxsize=8)
-def _outline(p: PairParameters, k: int):
-    """Wheel k's profiles (``wheel_polygons``), their (ρ, z) bounding rectangle and frame,
-    once per design: the layout asks for them at every step of every chain."""
-    polys = tuple(np.asarray(poly, dtype=float) for poly in wheel_polygons(p, k))
-    lo = np.min([poly.min(axis=0) for poly in polys], axis=0)
-    hi = np.max([poly.max(axis=0) for poly in polys], axis=0)
-    return polys, lo, hi, S.wheel_frame(p, k)
-
-
 def _clear_of_wheel(p, box: Box, k: int, gap: float) -> bool:
     pts, pad = box.surface_points()
-    polys, lo, hi, (origin, rot) = _outline(p, k)
-    q = (pts - origin) @ rot
-    hp = np.stack([np.hypot(q[:, 0], q[:, 1]), q[:, 2]], axis=-1)
     # the distance to the (ρ, z) rectangle around the profiles bounds the distance to them
     # from below: only the points nearer than the clearance to it are measured
+    _polys, lo, hi, _frame = _outline(p, k)
+    hp = _halfplane(p, k, pts)
     out = np.hypot(np.maximum(0.0, np.maximum(lo[0] - hp[:, 0], hp[:, 0] - hi[0])),
                    np.maximum(0.0, np.maximum(lo[1] - hp[:, 1], hp[:, 1] - hi[1])))
     near = out < gap + pad
-    if not near.any():
-        return True
-    d = np.min([polygon_distance(hp[near], poly) for poly in polys], axis=0)
-    return bool(d.min() >= gap + pad)
+    return not near.any() or bool(wheel_distance(p, k, pts[near]).min() >= gap + pad)
 
 
 def _named(p, chain, j):

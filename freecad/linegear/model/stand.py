@@ -191,21 +191,34 @@ def _pieces(faces, poles=None):
     return np.array(owner, dtype=int), np.concatenate(boxes)
 
 
-def _planes(faces):
-    """(indices of the planar faces, a point of each plane, its unit normal)."""
-    idx, pts, normals = [], [], []
+def _unit(v) -> np.ndarray:
+    return np.array([v.x, v.y, v.z], dtype=float) / v.Length
+
+
+def _surfaces(faces):
+    """(planes, cylinders) among the faces: (indices, a point of each plane (rows), its unit
+    normal) and (indices, a point of each axis, its unit direction, radius)."""
+    planes, cylinders = [], []
     for m, f in enumerate(faces):
-        surf = f.Surface
-        if isinstance(surf, Part.Plane):
-            n = surf.Axis
-            idx.append(m)
-            pts.append((surf.Position.x, surf.Position.y, surf.Position.z))
-            normals.append((n.x / n.Length, n.y / n.Length, n.z / n.Length))
-    return np.array(idx, dtype=int), np.array(pts).reshape(-1, 3), \
-        np.array(normals).reshape(-1, 3)
+        s = f.Surface
+        if isinstance(s, Part.Plane):
+            planes.append((m, tuple(s.Position), _unit(s.Axis)))
+        elif isinstance(s, Part.Cylinder):
+            cylinders.append((m, tuple(s.Center), _unit(s.Axis), s.Radius))
+
+    def col(rows, c, width=3):
+        return np.array([r[c] for r in rows], dtype=float).reshape(-1, width)
+    return ((np.array([r[0] for r in planes], dtype=int), col(planes, 1), col(planes, 2)),
+            (np.array([r[0] for r in cylinders], dtype=int), col(cylinders, 1),
+             col(cylinders, 2), col(cylinders, 3, 1)[:, 0]))
 
 
 _CORNERS = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])
+
+
+def _corners(boxes) -> np.ndarray:
+    """(boxes, 8, 3): the corners of (boxes, 2, 3) lower/upper corner pairs."""
+    return np.where(_CORNERS[None, :, :] == 0, boxes[:, None, 0, :], boxes[:, None, 1, :])
 
 
 def _plane_gaps(planes, boxes) -> np.ndarray:
@@ -213,26 +226,10 @@ def _plane_gaps(planes, boxes) -> np.ndarray:
     (0 where the plane cuts it) — a lower bound of the distance from the face, which lies in
     its plane, to what the box holds."""
     idx, p0, n = planes
-    corners = np.where(_CORNERS[None, :, :] == 0, boxes[:, None, 0, :],
-                       boxes[:, None, 1, :])                     # (boxes, 8, 3)
+    corners = _corners(boxes)
     d = np.einsum("bcx,px->pbc", corners, n) - np.einsum("px,px->p", p0, n)[:, None, None]
     one_side = (d > 0).all(axis=2) | (d < 0).all(axis=2)
     return np.where(one_side, np.abs(d).min(axis=2), 0.0)
-
-
-def _cylinders(faces):
-    """(indices of the cylindrical faces, a point of each axis, its unit direction, radius)."""
-    idx, pts, dirs, radii = [], [], [], []
-    for m, f in enumerate(faces):
-        surf = f.Surface
-        if isinstance(surf, Part.Cylinder):
-            ax = surf.Axis
-            idx.append(m)
-            pts.append((surf.Center.x, surf.Center.y, surf.Center.z))
-            dirs.append((ax.x / ax.Length, ax.y / ax.Length, ax.z / ax.Length))
-            radii.append(surf.Radius)
-    return np.array(idx, dtype=int), np.array(pts).reshape(-1, 3), \
-        np.array(dirs).reshape(-1, 3), np.array(radii, dtype=float)
 
 
 def _cylinder_gaps(cylinders, boxes, iterations=60) -> np.ndarray:
@@ -243,8 +240,7 @@ def _cylinder_gaps(cylinders, boxes, iterations=60) -> np.ndarray:
     is convex along it; the largest at a corner), so the radial difference bounds the
     distance.  0 where R lies within that range."""
     idx, c, u, R = cylinders
-    corners = np.where(_CORNERS[None, :, :] == 0, boxes[:, None, 0, :],
-                       boxes[:, None, 1, :])                     # (boxes, 8, 3)
+    corners = _corners(boxes)
     rel = corners[None, :, :, :] - c[:, None, None, :]           # (cyl, boxes, 8, 3)
     along = np.einsum("qbcx,qx->qbc", rel, u)
     radial = rel - along[..., None] * u[:, None, None, :]
@@ -272,6 +268,19 @@ def _cylinder_gaps(cylinders, boxes, iterations=60) -> np.ndarray:
     return np.maximum(0.0, np.maximum(r_min - Rq, Rq - r_max))
 
 
+def _surface_bounds(faces, owner, boxes) -> np.ndarray:
+    """(pieces of the faces, boxes): the plane and cylinder bounds of each piece's face
+    against each box (0 for a face of any other kind); ``owner``: each piece's face."""
+    out = np.zeros((len(owner), len(boxes)))
+    for (idx, *rest), bounds in zip(_surfaces(faces), (_plane_gaps, _cylinder_gaps)):
+        if not len(idx):
+            continue
+        row = np.searchsorted(idx, owner)                  # the piece's face among idx
+        has = (row < len(idx)) & (idx[np.minimum(row, len(idx) - 1)] == owner)
+        out[has] = bounds((idx, *rest), boxes)[row[has]]
+    return out
+
+
 def least_distance(a, b, b_poles=None) -> float:
     """Least distance between two shapes, face pair by face pair in the order of a lower
     bound of their distance, skipping pairs whose bound is beyond the best found
@@ -287,20 +296,8 @@ def least_distance(a, b, b_poles=None) -> float:
     gap = np.sqrt(np.sum(np.maximum(0.0, np.maximum(ba[:, None, 0] - bb[None, :, 1],
                                                     bb[None, :, 0] - ba[:, None, 1])) ** 2,
                          axis=-1))                             # (pieces of a, pieces of b)
-    for (idx, *_rest), owner, other, bounds in (
-            (_planes(fa), oa, bb, _plane_gaps), (_cylinders(fa), oa, bb, _cylinder_gaps)):
-        if len(idx):
-            rows = np.searchsorted(idx, owner)                 # the face's row in the bound
-            has = (rows < len(idx)) & (idx[np.minimum(rows, len(idx) - 1)] == owner)
-            g = bounds((idx, *_rest), other)
-            gap[has] = np.maximum(gap[has], g[rows[has]])
-    for (idx, *_rest), owner, other, bounds in (
-            (_planes(fb), ob, ba, _plane_gaps), (_cylinders(fb), ob, ba, _cylinder_gaps)):
-        if len(idx):
-            cols = np.searchsorted(idx, owner)
-            has = (cols < len(idx)) & (idx[np.minimum(cols, len(idx) - 1)] == owner)
-            g = bounds((idx, *_rest), other)                   # (faces of b, pieces of a)
-            gap[:, has] = np.maximum(gap[:, has], g[cols[has]].T)
+    gap = np.maximum(gap, _surface_bounds(fa, oa, bb))
+    gap = np.maximum(gap, _surface_bounds(fb, ob, ba).T)
     # a face pair's bound: the least over its pieces' pairs
     starts_a = np.r_[0, np.nonzero(np.diff(oa))[0] + 1]
     starts_b = np.r_[0, np.nonzero(np.diff(ob))[0] + 1]
